@@ -1,0 +1,20 @@
+# libcommon: every algorithm lives here. Areas are folders; each module is hfc_<name>.{h,c}.
+# Sources are globbed per area so that a new module needs no edit here; CONFIGURE_DEPENDS
+# makes the build notice added files.
+set(HFC_AREAS core image io geom)
+set(_srcs "")
+foreach(area ${HFC_AREAS})
+  file(GLOB _area_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.c")
+  list(APPEND _srcs ${_area_srcs})
+endforeach()
+file(GLOB _shim_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/shim/*.cc")
+
+add_library(hfc_common STATIC ${_srcs} ${_shim_srcs})
+target_include_directories(hfc_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Warnings as errors apply to our C; the shims compile large third-party headers.
+set_source_files_properties(${_srcs} PROPERTIES COMPILE_OPTIONS "${HFC_WARN_FLAGS}")
+set_source_files_properties(${_shim_srcs} PROPERTIES COMPILE_OPTIONS "-Wall;-Wextra;-Wno-unused-parameter")
+target_link_libraries(hfc_common
+  PUBLIC OpenMP::OpenMP_C m
+  PRIVATE OpenMP::OpenMP_CXX OpenImageIO::OpenImageIO ${OpenCV_LIBS} cjson)
+target_include_directories(hfc_common PRIVATE ${OpenCV_INCLUDE_DIRS})

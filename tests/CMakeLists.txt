@@ -1,0 +1,32 @@
+# Unit tests: tests/unit/test_<module>.c, each a cmocka program.
+# CLI tests: tests/cli/test_<tool>.sh, bash scripts using tests/cli/lib.sh.
+# Fuzz targets: tests/fuzz/fuzz_<parser>.c, built with HFC_ENABLE_FUZZ (clang).
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/tests/tmp)
+add_library(hfc_testlib STATIC unit/hfc_test.c)
+target_link_libraries(hfc_testlib PUBLIC hfc_common cmocka)
+target_include_directories(hfc_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+target_compile_options(hfc_testlib PRIVATE ${HFC_WARN_FLAGS})
+
+file(GLOB _unit CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.c")
+foreach(src ${_unit})
+  get_filename_component(name ${src} NAME_WE)
+  hfc_add_unit_test(${name} ${src})
+endforeach()
+
+file(GLOB _cli CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh")
+foreach(src ${_cli})
+  get_filename_component(name ${src} NAME_WE)
+  hfc_add_cli_test(${name} ${src})
+endforeach()
+
+if(HFC_ENABLE_FUZZ)
+  file(GLOB _fuzz CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.c")
+  foreach(src ${_fuzz})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer ${HFC_WARN_FLAGS})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(${name} PRIVATE hfc_common)
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/fuzz")
+  endforeach()
+endif()

@@ -1,0 +1,81 @@
+#include "hfc_test.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/hfc_error.h"
+#include "core/hfc_path.h"
+
+void hfc__assert_near(double a, double b, double tol, const char *sa, const char *sb,
+                      const char *file, int line) {
+  if (fabs(a - b) <= tol) return;
+  print_error("%s = %.9g vs %s = %.9g differ by %.3g > %.3g\n", sa, a, sb, b, fabs(a - b), tol);
+  _fail(file, line);
+}
+
+void hfc__assert_fails(int rc, const char *needle, const char *expr, const char *file, int line) {
+  if (rc >= 0) {
+    print_error("%s succeeded (rc %d) but should have failed\n", expr, rc);
+    _fail(file, line);
+  }
+  if (needle && !strstr(hfc_error_message(), needle)) {
+    print_error("%s: message \"%s\" does not contain \"%s\"\n", expr, hfc_error_message(), needle);
+    _fail(file, line);
+  }
+}
+
+void hfc__assert_ok(int rc, const char *expr, const char *file, int line) {
+  if (rc >= 0) return;
+  print_error("%s failed (rc %d): %s\n", expr, rc, hfc_error_message());
+  _fail(file, line);
+}
+
+const char *hfc_test_tmpdir(void) {
+  static char dir[4096];
+  if (dir[0]) return dir;
+  const char *base = getenv("HFC_TEST_TMP");
+  if (!base || !*base) base = "/tmp";
+  hfc_path_mkdirs(base);
+  snprintf(dir, sizeof dir, "%s/unit-XXXXXX", base);
+  if (!mkdtemp(dir)) {
+    snprintf(dir, sizeof dir, "/tmp/hfc-unit-%d", (int)getpid());
+    hfc_path_mkdirs(dir);
+  }
+  return dir;
+}
+
+const char *hfc_test_path(const char *name) {
+  static char slots[8][4096];
+  static int next;
+  char *p = slots[next++ & 7];
+  snprintf(p, 4096, "%s/%s", hfc_test_tmpdir(), name);
+  return p;
+}
+
+const char *hfc_test_data_dir(void) {
+  const char *d = getenv("HFC_DATA_DIR");
+  return (d && *d) ? d : NULL;
+}
+
+void hfc_test_write_file(const char *path, const void *data, size_t n) {
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  if (n) assert_int_equal(fwrite(data, 1, n, f), n);
+  fclose(f);
+}
+
+uint8_t *hfc_test_read_file(const char *path, size_t *n) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  long len = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  uint8_t *buf = malloc((size_t)len + 1);
+  *n = fread(buf, 1, (size_t)len, f);
+  buf[*n] = 0;
+  fclose(f);
+  return buf;
+}

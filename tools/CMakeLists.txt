@@ -1,0 +1,6 @@
+# One executable per tools/hfc-*.c: each file is a thin main over libcommon.
+file(GLOB _tools CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/hfc-*.c")
+foreach(src ${_tools})
+  get_filename_component(name ${src} NAME_WE)
+  hfc_add_tool(${name} ${src})
+endforeach()
