@@ -1,0 +1,16 @@
+# Stage 2: green-screen keying. One mask per frame; per-image pattern rule.
+FRAME_NAMES := $(shell i=0; while [ $$i -lt $(N_FRAMES) ]; do printf 'frame_%04d ' $$i; i=$$((i+1)); done)
+FRAMES := $(FRAME_NAMES:%=$(STUDIO)/greenscreen/%.png)
+MASKS := $(FRAME_NAMES:%=$(STUDIO)/masks/%.png)
+
+.PHONY: synth masks
+synth: $(FRAMES)
+masks: $(MASKS)
+
+# One run renders every frame (grouped target: make runs the recipe once for all of them).
+$(FRAMES) &: | $(BIN)/hfc-greenscreen
+	$(BIN)/hfc-greenscreen -O $(STUDIO)/greenscreen --count $(N_FRAMES) --size $(FRAME_SIZE) --seed $(SEED) --threads $(THREADS)
+
+$(STUDIO)/masks/%.png: $(STUDIO)/greenscreen/%.png | $(BIN)/hfc-key
+	@mkdir -p $(@D) $(STUDIO)/despill
+	$(BIN)/hfc-key $(KEY_OPTS) --threads $(THREADS) $< -o $@ --despill $(STUDIO)/despill/$*.png

@@ -1,0 +1,5 @@
+# The tools: built on demand into $(BIN). A tool binary is a prerequisite of the rules that run
+# it, order-only, so that rebuilding a tool does not redo every output.
+HFC_TOOLS := hfc-greenscreen hfc-key hfc-dt hfc-montage
+$(addprefix $(BIN)/,$(HFC_TOOLS)):
+	$(HFC_ROOT)/scripts/build.sh >/dev/null
