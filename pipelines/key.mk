@@ -11,6 +11,7 @@ masks: $(MASKS)
 $(FRAMES) &: | $(BIN)/hfc-greenscreen
 	$(BIN)/hfc-greenscreen -O $(STUDIO)/greenscreen --count $(N_FRAMES) --size $(FRAME_SIZE) --seed $(SEED) --threads $(THREADS)
 
-$(STUDIO)/masks/%.png: $(STUDIO)/greenscreen/%.png | $(BIN)/hfc-key
+# A pattern rule with two targets: one run of hfc-key makes both (make treats them as a group).
+$(STUDIO)/masks/%.png $(STUDIO)/despill/%.png: $(STUDIO)/greenscreen/%.png | $(BIN)/hfc-key
 	@mkdir -p $(@D) $(STUDIO)/despill
 	$(BIN)/hfc-key $(KEY_OPTS) --threads $(THREADS) $< -o $@ --despill $(STUDIO)/despill/$*.png
