@@ -1,6 +1,8 @@
 # The demo: sample -> masks -> distance transforms -> contact sheet, then a summary.
-.PHONY: demo
-demo: $(STUDIO)/contact.png
+.PHONY: demo demo-files
+# demo-files is the demo without the summary, so that `make -q demo-files` can say up to date.
+demo-files: $(STUDIO)/contact.png
+demo: demo-files
 	@echo "demo: done. Produced in $(STUDIO):"
 	@echo "  greenscreen/  $(N_FRAMES) procedural green-screen frames (frame_*.png) with ground-truth alpha (alpha_*.png)"
 	@echo "  masks/        foreground masks from hfc-key (0/255 PNG)"
