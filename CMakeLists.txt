@@ -54,6 +54,20 @@ if(HFC_SAN_FLAGS)
   add_link_options(${HFC_SAN_FLAGS})
 endif()
 
+# The fuzz build instruments everything it compiles for coverage (fuzzer-no-link) so that
+# libFuzzer sees libcommon's branches; only the fuzz_* targets link libFuzzer's main
+# (tests/CMakeLists.txt adds -fsanitize=fuzzer to them).
+if(HFC_ENABLE_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HFC_ENABLE_FUZZ needs clang for C and C++ (libFuzzer), but this build "
+      "uses ${CMAKE_C_COMPILER_ID} / ${CMAKE_CXX_COMPILER_ID}. Configure a fresh build folder: "
+      "CC=clang CXX=clang++ cmake -S . -B build-fuzz -DHFC_ENABLE_FUZZ=ON (or run scripts/fuzz.sh)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(OpenMP REQUIRED COMPONENTS C CXX)
 find_package(OpenImageIO CONFIG REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
@@ -62,6 +76,6 @@ find_package(cJSON CONFIG REQUIRED)
 enable_testing()
 add_subdirectory(libcommon)
 add_subdirectory(tools)
-if(HFC_BUILD_TESTS)
+if(HFC_BUILD_TESTS OR HFC_ENABLE_FUZZ)
   add_subdirectory(tests)
 endif()
