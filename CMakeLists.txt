@@ -37,7 +37,10 @@ include(cmake/hfc_helpers.cmake)
 
 # Warnings for our own code only (the shims include large third-party headers).
 # snprintf truncation is checked where it matters, so -Wformat-truncation is noise.
-set(HFC_WARN_FLAGS -Wall -Wextra -Wshadow -Wno-unused-parameter -Wno-format-truncation)
+set(HFC_WARN_FLAGS -Wall -Wextra -Wshadow -Wno-unused-parameter)
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  list(APPEND HFC_WARN_FLAGS -Wno-format-truncation) # clang has no such warning (and no flag)
+endif()
 if(HFC_WERROR)
   list(APPEND HFC_WARN_FLAGS -Werror)
 endif()

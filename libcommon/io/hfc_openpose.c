@@ -599,6 +599,7 @@ int hfc_openpose_write(const char *path, const hfc_openpose_frame *frame) {
 
 int64_t hfc_openpose_zero_below(hfc_openpose_frame *f, float min_confidence) {
   int64_t n_zeroed = 0;
+  if (isnan(min_confidence)) return 0; /* every comparison would say "below" */
   for (int32_t i = 0; i < f->n_people; i++) {
     hfc_openpose_person *p = &f->people[i];
     for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++) {

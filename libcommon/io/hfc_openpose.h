@@ -98,7 +98,8 @@ int hfc_openpose_format(const hfc_openpose_frame *frame, const char *label, char
 int hfc_openpose_write(const char *path, const hfc_openpose_frame *frame);
 
 /* Sets every keypoint with confidence < min_confidence to (0, 0, 0), OpenPose's "not
- * detected". Present flags are kept. Returns the number of keypoints zeroed (>= 0). */
+ * detected". Present flags are kept. Returns the number of keypoints zeroed (>= 0; keypoints
+ * already (0, 0, 0) do not count). A NaN threshold does nothing. */
 int64_t hfc_openpose_zero_below(hfc_openpose_frame *frame, float min_confidence);
 /* Sum of the pose confidences: the score by which hfc_openpose_keep_top ranks people. */
 double hfc_openpose_person_score(const hfc_openpose_person *person);
