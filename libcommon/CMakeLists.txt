@@ -18,3 +18,7 @@ target_link_libraries(hfc_common
   PUBLIC OpenMP::OpenMP_C m
   PRIVATE OpenMP::OpenMP_CXX OpenImageIO::OpenImageIO ${OpenCV_LIBS} cjson)
 target_include_directories(hfc_common PRIVATE ${OpenCV_INCLUDE_DIRS})
+# PNG is decoded with libpng directly (io/hfc_png.c): OIIO 2.4's PNG reader leaves libpng's
+# default handlers in place, and they print to stderr on corrupt files.
+find_package(PNG REQUIRED)
+target_link_libraries(hfc_common PRIVATE PNG::PNG)

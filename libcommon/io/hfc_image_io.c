@@ -16,6 +16,7 @@
 
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
+#include "io/hfc_png.h"
 #include "shim/hfc_oiio_shim.h"
 
 typedef enum file_kind { KIND_OTHER, KIND_PNG, KIND_JPEG, KIND_EXR, KIND_TIFF } file_kind;
@@ -59,8 +60,10 @@ static int magic_ok(file_kind k, const uint8_t *b, size_t n) {
   return 1;
 }
 
-/* Existence, readability, emptiness and magic, each with its own message. */
-static int precheck(const char *path, file_kind k) {
+/* Existence, readability, emptiness and magic, each with its own message. Sets *is_png when
+ * the content is PNG (whatever the extension), which we decode without OIIO (io/hfc_png.h). */
+static int precheck(const char *path, file_kind k, int *is_png) {
+  *is_png = 0;
   FILE *f = fopen(path, "rb");
   if (!f) {
     int e = errno;
@@ -78,7 +81,9 @@ static int precheck(const char *path, file_kind k) {
   fclose(f);
   HFC_RETURN_ERROR_IF(rerr, HFC_EIO, "%s: cannot read", path);
   HFC_RETURN_ERROR_IF(n == 0, HFC_EFORMAT, "%s: empty file", path);
-  HFC_RETURN_ERROR_IF(!magic_ok(k, head, n), HFC_EFORMAT, "%s: not a %s file", path, kind_name(k));
+  HFC_RETURN_ERROR_IF(!magic_ok(k, head, n), HFC_EFORMAT, "%s: not a%s %s file", path,
+                      k == KIND_EXR ? "n" : "", kind_name(k));
+  *is_png = magic_ok(KIND_PNG, head, n);
   return HFC_OK;
 }
 
@@ -90,8 +95,9 @@ hfc_image_write_opts hfc_image_write_opts_default(void) {
 /* Reads the file's first min(channels, 4) channels in the file's own type. */
 static int read_file(const char *path, hfc_image **out) {
   *out = NULL;
-  file_kind k = kind_of(path);
-  HFC_FORWARD_IF_ERROR(precheck(path, k));
+  int is_png;
+  HFC_FORWARD_IF_ERROR(precheck(path, kind_of(path), &is_png));
+  if (is_png) return hfc__png_read(path, out);
   hfc_oiio_input *in = NULL;
   hfc_oiio_spec spec;
   hfc_image *img = NULL;
