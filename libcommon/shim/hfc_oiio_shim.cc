@@ -207,17 +207,6 @@ extern "C" void hfc_oiio_input_close(hfc_oiio_input *handle) {
   delete h;
 }
 
-extern "C" int hfc_oiio_can_write(const char *path) {
-  try {
-    auto out = ImageOutput::create(path);
-    global_error();
-    return out ? 1 : 0;
-  } catch (...) {
-    global_error();
-    return 0;
-  }
-}
-
 extern "C" int hfc_oiio_write(const char *format_path, const char *file_path, const char *label,
                               const hfc_oiio_write_desc *d) {
   try {

@@ -53,9 +53,6 @@ typedef struct hfc_oiio_write_desc {
 int hfc_oiio_write(const char *format_path, const char *file_path, const char *label,
                    const hfc_oiio_write_desc *d);
 
-/* 1 when OIIO has a writer for the extension of path. */
-int hfc_oiio_can_write(const char *path);
-
 #ifdef __cplusplus
 }
 #endif
