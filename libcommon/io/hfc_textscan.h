@@ -1,0 +1,31 @@
+/* Private helpers shared by the text-format readers and writers (PLY, OBJ): whole-file reads,
+ * a C-locale scope for printf/strtod, and locale-independent number parsing from a buffer
+ * that need not be NUL-terminated. Not a public header: symbols are hfc__. */
+#ifndef HFC_TEXTSCAN_H
+#define HFC_TEXTSCAN_H
+
+#include <locale.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* Reads the whole file. *buf (caller frees with free()) holds *n bytes plus a terminating NUL.
+ * Errors: "<path>: no such file" (HFC_ENOENT), "<path>: cannot read: ..." (HFC_EIO). */
+int hfc__file_read_all(const char *path, uint8_t **buf, size_t *n);
+
+/* While a scope is open, this thread formats and parses numbers in the C locale, whatever
+ * setlocale the program did ("%.9g" writes '.', never ','). */
+typedef struct hfc__c_locale {
+  locale_t c, old;
+} hfc__c_locale;
+int hfc__c_locale_begin(hfc__c_locale *s);
+void hfc__c_locale_end(hfc__c_locale *s);
+
+/* Parses exactly the len bytes at p as a decimal (or strtod-style) number. Returns 0, or -1
+ * when the text is not one whole number. "nan" and "inf" parse (callers reject non-finite
+ * values where they matter). Exact decimal inputs of up to 15 significant digits take a
+ * correctly rounded fast path; the rest go through strtod (inside a C-locale scope). */
+int hfc__parse_double(const char *p, size_t len, double *out);
+/* Parses exactly len bytes as an optionally signed decimal integer. -1 on junk or overflow. */
+int hfc__parse_int64(const char *p, size_t len, int64_t *out);
+
+#endif
