@@ -317,6 +317,8 @@ static int stmt_group(obj_parser *P, const char *s, const char *e) {
 static int statement(obj_parser *P, const char *s, const char *e) {
   const char *w;
   size_t wl;
+  /* A NUL would cut group names short (two equal C strings for different names). */
+  if (memchr(s, 0, (size_t)(e - s))) return fail(P, HFC_EFORMAT, "not a text OBJ file (NUL byte)");
   if (!next_word(&s, e, &w, &wl)) return HFC_OK;
   for (size_t i = 0; i < wl; i++) {
     unsigned char c = (unsigned char)w[i];
@@ -490,9 +492,10 @@ static void write_group_name(FILE *fp, const char *name) {
 
 int hfc_obj_write_fp(FILE *fp, const char *label, const hfc_mesh *m) {
   HFC_FORWARD_IF_ERROR(hfc_mesh_validate(m, label));
-  /* Texcoords and normals: the per-corner pools, or else one per vertex. */
-  int tc_pool = m->face_texcoords && m->n_texcoords, tc_vertex = !tc_pool && m->uvs;
-  int n_pool = m->face_normals && m->n_obj_normals, n_vertex = !n_pool && m->normals;
+  /* Texcoords and normals: the per-corner pools (written even when no corner uses them), or
+   * else, when there is no pool, one per vertex. */
+  int tc_pool = m->n_texcoords > 0, tc_vertex = !tc_pool && !m->face_texcoords && m->uvs;
+  int n_pool = m->n_obj_normals > 0, n_vertex = !n_pool && !m->face_normals && m->normals;
   hfc__c_locale loc;
   HFC_FORWARD_IF_ERROR(hfc__c_locale_begin(&loc));
   fprintf(fp, "# written by hifecap: %zu vertices, %zu faces\n", m->n_vertices, m->n_faces);
@@ -524,8 +527,8 @@ int hfc_obj_write_fp(FILE *fp, const char *label, const hfc_mesh *m) {
     fputc('f', fp);
     for (uint32_t c = m->face_offsets[f]; c < m->face_offsets[f + 1]; c++) {
       uint32_t v = m->face_vertices[c];
-      uint32_t t = tc_pool ? m->face_texcoords[c] : tc_vertex ? v : HFC_MESH_NONE;
-      uint32_t n = n_pool ? m->face_normals[c] : n_vertex ? v : HFC_MESH_NONE;
+      uint32_t t = m->face_texcoords ? m->face_texcoords[c] : tc_vertex ? v : HFC_MESH_NONE;
+      uint32_t n = m->face_normals ? m->face_normals[c] : n_vertex ? v : HFC_MESH_NONE;
       fprintf(fp, " %u", v + 1);
       if (t != HFC_MESH_NONE) fprintf(fp, "/%u", t + 1);
       if (n != HFC_MESH_NONE) fprintf(fp, t != HFC_MESH_NONE ? "/%u" : "//%u", n + 1);
