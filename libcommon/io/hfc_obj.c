@@ -486,7 +486,11 @@ static void write_group_name(FILE *fp, const char *name) {
     return;
   }
   fputc(' ', fp);
-  for (const char *p = name; *p; p++) fputc(is_space(*p) || *p == '\n' ? '_' : *p, fp);
+  /* What the reader would split, take as a comment or as a line continuation becomes '_'. */
+  for (const char *p = name; *p; p++) {
+    int bad = is_space(*p) || *p == '\n' || (p == name && *p == '#') || (p[1] == 0 && *p == '\\');
+    fputc(bad ? '_' : *p, fp);
+  }
   fputc('\n', fp);
 }
 

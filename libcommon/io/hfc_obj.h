@@ -22,8 +22,8 @@
  *
  * Writing: a '#' header, v (with r g b when the mesh has colours; alpha is not kept), vt and vn
  * (the per-corner pools, or else the per-vertex uvs / normals, one per vertex), g lines where
- * the group changes (whitespace in names becomes '_'), and f lines; numbers as %.9g in the C
- * locale, so floats round-trip exactly. */
+ * the group changes (whitespace, a leading '#' or a trailing backslash in a name becomes '_'),
+ * and f lines; numbers as %.9g in the C locale, so floats round-trip exactly. */
 #ifndef HFC_OBJ_H
 #define HFC_OBJ_H
 

@@ -137,6 +137,8 @@ static void test_round_trip(void **state) {
   for (int i = 0; i < 5; i++) m->colors[4 * i + 3] = 255;
   free(m->group_names[1]);
   m->group_names[1] = strdup("roof\ttop"); /* whitespace becomes '_' */
+  free(m->group_names[0]);
+  m->group_names[0] = strdup("#base\\"); /* would read as a comment / a continuation */
   const char *path = hfc_test_path("rt.obj");
   HFC_ASSERT_OK(hfc_obj_write(path, m));
   HFC_ASSERT_OK(hfc_mesh_read(path, &r));
@@ -151,7 +153,7 @@ static void test_round_trip(void **state) {
   assert_memory_equal(r->texcoords, m->texcoords, 8 * 4);
   assert_memory_equal(r->obj_normals, m->obj_normals, 6 * 4);
   assert_int_equal(r->n_groups, 2);
-  assert_string_equal(r->group_names[0], "base");
+  assert_string_equal(r->group_names[0], "_base_");
   assert_string_equal(r->group_names[1], "roof_top");
   assert_memory_equal(r->face_groups, m->face_groups, 5 * 4);
   hfc_mesh_free(r);
