@@ -23,8 +23,9 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 
-/* Column distance of a column with no target; above any real one (< 65536). */
-#define DT_INF (1u << 30)
+/* Column distance of a column with no target: above any real one (< 65536), and g + 1 rounds
+ * back to it in float. Column distances are small integers, so float holds them exactly. */
+#define DT_INF 1073741824.0f
 #define COL_BLOCK 64
 /* Below this many pixels the thread start-up costs more than the work. */
 #define PARALLEL_MIN_PIXELS 16384
@@ -171,7 +172,7 @@ static inline int64_t ceil_div(int64_t num, int64_t den) {
 
 /* Exact squared distances s->d2[0..w) of one row from its column distances g (DT_INF: no
  * target in that column; at least one column has a target). */
-static void envelope_row(const uint32_t *restrict g, int32_t w, const row_scratch *s) {
+static void envelope_row(const float *restrict g, int32_t w, const row_scratch *s) {
   int32_t *restrict v = s->v;
   int64_t *restrict zn = s->zn, *restrict zd = s->zd, *restrict fv = s->fv;
   int64_t *restrict d2 = s->d2;
@@ -180,7 +181,7 @@ static void envelope_row(const uint32_t *restrict g, int32_t w, const row_scratc
   for (int32_t q = 0; q < w; q++) {
     if (g[q] >= DT_INF) continue;
     /* Parabola q, shifted: (x - q)^2 + g^2 = x^2 - 2qx + fq. */
-    const int64_t fq = (int64_t)g[q] * g[q] + (int64_t)q * q;
+    const int64_t gq = (int64_t)g[q], fq = gq * gq + (int64_t)q * q;
     int64_t num = 0, den = 1;
     while (k >= 0) {
       num = fq - fv[k];
@@ -220,39 +221,41 @@ typedef struct pass_spec {
 
 /* Column pass over columns [x0, x1): g = distance to the nearest target in the column. */
 static void column_pass(const uint8_t *restrict lab, int32_t w, int32_t h, int32_t x0,
-                        int32_t x1, uint8_t target, uint32_t *restrict g) {
+                        int32_t x1, uint8_t target, float *restrict g) {
   for (int32_t y = 0; y < h; y++) {
     const uint8_t *restrict l = lab + (size_t)y * w;
-    uint32_t *restrict gr = g + (size_t)y * w;
-    const uint32_t *restrict gp = gr - w;
+    float *restrict gr = g + (size_t)y * w;
+    const float *restrict gp = gr - w;
     if (y == 0) {
 #pragma omp simd
-      for (int32_t x = x0; x < x1; x++) gr[x] = (l[x] & target) ? 0 : DT_INF;
+      for (int32_t x = x0; x < x1; x++) gr[x] = (l[x] & target) ? 0.0f : DT_INF;
     } else {
-      /* DT_INF is far below UINT32_MAX, so DT_INF + 1 neither wraps nor survives the min. */
 #pragma omp simd
       for (int32_t x = x0; x < x1; x++) {
-        uint32_t up = gp[x] + 1;
-        gr[x] = (l[x] & target) ? 0 : (up < DT_INF ? up : DT_INF);
+        float up = gp[x] + 1.0f;
+        gr[x] = (l[x] & target) ? 0.0f : (up < DT_INF ? up : DT_INF);
       }
     }
   }
   for (int32_t y = h - 2; y >= 0; y--) {
-    uint32_t *restrict gr = g + (size_t)y * w;
-    const uint32_t *restrict gn = gr + w;
+    float *restrict gr = g + (size_t)y * w;
+    const float *restrict gn = gr + w;
 #pragma omp simd
     for (int32_t x = x0; x < x1; x++) {
-      uint32_t down = gn[x] + 1;
+      float down = gn[x] + 1.0f;
       gr[x] = down < gr[x] ? down : gr[x];
     }
   }
 }
 
-/* One exact EDT over the labelled image (lab holds label bits) into out (F32, 1 channel).
- * n_targets: pixels in ps->target. Scratch: g (w*h) and one row scratch per thread. */
+/* One exact EDT over the labelled image (lab holds label bits) into out (F32, 1 channel,
+ * tight rows). n_targets: pixels in ps->target. Scratch: g (w*h), which may be out->data
+ * itself (row y of g is read whole before row y of out is written, so a pass can work in
+ * place; pixels it does not write are left holding column distances), and one row scratch per
+ * thread. */
 static void edt_pass(const uint8_t *lab, int32_t w, int32_t h, const pass_spec *ps,
-                     int64_t n_targets, double max_distance, uint32_t *g,
-                     const row_scratch *rs, hfc_image *out) {
+                     int64_t n_targets, double max_distance, float *g, const row_scratch *rs,
+                     hfc_image *out) {
   const int par = (int64_t)w * h >= PARALLEL_MIN_PIXELS;
   const float clamp = max_distance > 0 ? (float)max_distance : INFINITY;
   const uint8_t target = (uint8_t)ps->target, write = (uint8_t)ps->write,
@@ -280,7 +283,7 @@ static void edt_pass(const uint8_t *lab, int32_t w, int32_t h, const pass_spec *
 #pragma omp for schedule(static)
     for (int32_t y = 0; y < h; y++) {
       const uint8_t *l = lab + (size_t)y * w;
-      float *restrict o = hfc_image_row(out, y);
+      float *o = hfc_image_row(out, y); /* may be row y of g: not restrict */
       const int64_t *restrict d2 = s->d2;
       envelope_row(g + (size_t)y * w, w, s);
       if (plain) {
@@ -311,17 +314,19 @@ int hfc_dt_compute(const hfc_image *mask, const hfc_dt_opts *opts, hfc_image **o
   const int n_threads = omp_get_max_threads();
   int rc = HFC_OK;
   uint8_t *lab = NULL;
-  uint32_t *g = NULL;
+  float *g2 = NULL;
   row_scratch *rs = NULL;
   int32_t *v = NULL;
   int64_t *zn = NULL, *zd = NULL, *fv = NULL, *d2 = NULL;
   hfc_image *img = NULL;
   const size_t nt_w = (size_t)n_threads * (size_t)w;
+  const int two_sided = o.signed_dist && o.mode != HFC_DT_TO_CONTOUR;
 
   HFC_CHECK_GOTO(rc, hfc_image_create(w, h, 1, HFC_PIXEL_F32, &img), out);
-  if (!HFC_NEW_ARRAY(lab, n) || !HFC_NEW_ARRAY(g, n) || !HFC_NEW_ZEROED(rs, (size_t)n_threads) ||
-      !HFC_NEW_ARRAY(v, nt_w) || !HFC_NEW_ARRAY(zn, nt_w) || !HFC_NEW_ARRAY(zd, nt_w) ||
-      !HFC_NEW_ARRAY(fv, nt_w) || !HFC_NEW_ARRAY(d2, nt_w)) {
+  if (!HFC_NEW_ARRAY(lab, n) || (two_sided && !HFC_NEW_ARRAY(g2, n)) ||
+      !HFC_NEW_ZEROED(rs, (size_t)n_threads) || !HFC_NEW_ARRAY(v, nt_w) ||
+      !HFC_NEW_ARRAY(zn, nt_w) || !HFC_NEW_ARRAY(zd, nt_w) || !HFC_NEW_ARRAY(fv, nt_w) ||
+      !HFC_NEW_ARRAY(d2, nt_w)) {
     rc = HFC_ENOMEM;
     goto out;
   }
@@ -330,32 +335,36 @@ int hfc_dt_compute(const hfc_image *mask, const hfc_dt_opts *opts, hfc_image **o
     rs[t] = (row_scratch){v + at, zn + at, zd + at, fv + at, d2 + at};
   }
 
+  /* The output buffer (tight rows, as hfc_image_create makes them) serves first as the
+   * thresholded mask, then as the column distances of the first pass: first-touch page faults
+   * cost more than the arithmetic, so fewer big buffers is faster. */
+  float *g = img->data;
   int64_t count[N_LABELS];
-  /* g is free until the first pass: it holds the thresholded mask meanwhile. */
-  label_mask(mask, (uint8_t *)g, lab, (int64_t)w * h >= PARALLEL_MIN_PIXELS, count);
+  label_mask(mask, (uint8_t *)img->data, lab, (int64_t)w * h >= PARALLEL_MIN_PIXELS, count);
   const int64_t n_fg = count[LAB_FG] + count[LAB_CONTOUR], n_bg = count[LAB_BG];
   const double md = o.max_distance;
   if (o.mode == HFC_DT_TO_CONTOUR) {
     const pass_spec ps = {BIT_CONTOUR, BITS_ALL, o.signed_dist ? BITS_FOREGROUND : 0};
     edt_pass(lab, w, h, &ps, count[LAB_CONTOUR], md, g, rs, img);
-  } else if (!o.signed_dist) {
+  } else if (!two_sided) {
     const int to_fg = o.mode == HFC_DT_TO_FOREGROUND;
     const pass_spec ps = {to_fg ? BITS_FOREGROUND : BIT_BG, BITS_ALL, 0};
     edt_pass(lab, w, h, &ps, to_fg ? n_fg : n_bg, md, g, rs, img);
   } else {
     /* d(p, FG) - d(p, BG): one pass per side, each writing only the pixels where the other
-     * distance is 0, and skipped when it has no pixel to write. */
+     * distance is 0, and skipped when it has no pixel to write. The first works in place; the
+     * second needs its own column distances, as the output holds the first's results. */
     const pass_spec to_fg = {BITS_FOREGROUND, BIT_BG, 0};
     const pass_spec to_bg = {BIT_BG, BITS_FOREGROUND, BITS_FOREGROUND};
     if (n_bg > 0) edt_pass(lab, w, h, &to_fg, n_fg, md, g, rs, img);
-    if (n_fg > 0) edt_pass(lab, w, h, &to_bg, n_bg, md, g, rs, img);
+    if (n_fg > 0) edt_pass(lab, w, h, &to_bg, n_bg, md, g2, rs, img);
   }
   *out = img;
   img = NULL;
 out:
   hfc_image_free(img);
   free(lab);
-  free(g);
+  free(g2);
   free(rs);
   free(v);
   free(zn);
