@@ -82,6 +82,12 @@ static int check_args(char **inputs, int n) {
                       "-o takes one input, got %d (use -O DIR for several)", n);
   HFC_RETURN_ERROR_IF(cl.output && !has_exr_ext(cl.output), HFC_EINVAL,
                       "%s: the output must be an .exr file", cl.output);
+  for (int i = 0; i < n; i++) {
+    char a[PATH_CAP];
+    HFC_FORWARD_IF_ERROR(output_path(inputs[i], a, sizeof a));
+    HFC_RETURN_ERROR_IF(strcmp(a, inputs[i]) == 0, HFC_EINVAL,
+                        "%s: the output would overwrite this input", inputs[i]);
+  }
   if (cl.outdir) {
     /* Two inputs with one basename would race for one output. */
     for (int i = 0; i < n; i++)

@@ -130,6 +130,7 @@ mkdir -p "$T/sub"
 cp "$T/box.png" "$T/sub/box.png"
 expect_exit1 2 "^hfc-dt: .*sub/box.png: output .*box.exr would also be that of" \
   "$DT" -O "$T/sub" "$T/box.png" "$T/sub/box.png"
+expect_exit1 2 "^hfc-dt: .*boxf.exr: the output would overwrite this input" "$DT" "$T/boxf.exr" -o "$T/boxf.exr"
 expect_exit1 2 '^hfc-dt: --max-distance' "$DT" "$T/box.png" -o "$T/x.exr" --max-distance -1
 assert_no_file "$T/x.exr"
 assert_no_file "$T/x.png"
