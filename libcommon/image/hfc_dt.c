@@ -6,7 +6,7 @@
  * lines of consecutive rows.
  * Pass 2, rows: D(x)^2 = min_q (x - q)^2 + g(q)^2 over the columns q with finite g, the lower
  * envelope of parabolas. The envelope boundaries z are kept as exact fractions num / den
- * (num < 2^34, 0 < den < 2^18), and compared by cross-multiplying in int64, so no rounding
+ * (|num| < 2^33, 0 < den < 2^18), and compared by cross-multiplying in int64, so no rounding
  * decision can drop the wrong parabola; the squared distance comes out as an exact integer.
  *
  * Why our own code rather than cv::distanceTransform(DIST_L2, DIST_MASK_PRECISE): OpenCV's
@@ -38,7 +38,6 @@ enum { LAB_BG = 0, LAB_FG = 1, LAB_CONTOUR = 2, N_LABELS = 3 };
 #define BIT_CONTOUR (1u << LAB_CONTOUR)
 #define BITS_FOREGROUND (BIT_FG | BIT_CONTOUR)
 #define BITS_ALL (BIT_BG | BIT_FG | BIT_CONTOUR)
-
 
 hfc_dt_opts hfc_dt_opts_default(void) {
   hfc_dt_opts o = {HFC_DT_TO_CONTOUR, 0, 0.0};
@@ -161,7 +160,7 @@ typedef struct row_scratch {
   int64_t *d2; /* squared distances of the row */
 } row_scratch;
 
-/* Smallest integer >= num / den, for 0 < den < 2^18 and |num| < 2^35, without a 64-bit idiv.
+/* Smallest integer >= num / den, for 0 < den < 2^18 and |num| < 2^33, without a 64-bit idiv.
  * The double quotient is exact when it is an integer and otherwise lies more than
  * 1/den > 2^-18 from every integer while its rounding error is below 2^-19, so truncating it
  * gives the true truncated quotient t; then ceil = t + (t * den < num). */
@@ -272,9 +271,10 @@ static void edt_pass(const uint8_t *lab, int32_t w, int32_t h, const pass_spec *
   }
   const int32_t n_blocks = (w + COL_BLOCK - 1) / COL_BLOCK;
 #pragma omp parallel for schedule(static) if (par)
-  for (int32_t b = 0; b < n_blocks; b++)
-    column_pass(lab, w, h, b * COL_BLOCK, b * COL_BLOCK + COL_BLOCK < w ? b * COL_BLOCK + COL_BLOCK : w,
-                target, g);
+  for (int32_t b = 0; b < n_blocks; b++) {
+    const int32_t x0 = b * COL_BLOCK, x1 = x0 + COL_BLOCK < w ? x0 + COL_BLOCK : w;
+    column_pass(lab, w, h, x0, x1, target, g);
+  }
 
   const int plain = write == BITS_ALL && !negate && !(max_distance > 0);
 #pragma omp parallel if (par)

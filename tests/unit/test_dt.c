@@ -111,7 +111,8 @@ static void check_all_modes(const uint8_t *fg, int w, int h, const char *what) {
           for (int x = 0; x < w; x++) {
             double want = ref_value(&r, y * w + x, (hfc_dt_mode)mode, sgn, o.max_distance);
             float got = ((const float *)hfc_image_row(d, y))[x];
-            if (isinf(want) ? got != want : !(fabs(got - want) <= TOL) || (got == 0 && signbit(got))) {
+            const int bad = isinf(want) ? got != want : !(fabs(got - want) <= TOL);
+            if (bad || (got == 0 && signbit(got))) {
               print_error("%s %dx%d mode %s signed %d clamp %g at (%d,%d): got %.9g want %.9g\n",
                           what, w, h, hfc_dt_mode_name((hfc_dt_mode)mode), sgn, o.max_distance, x,
                           y, got, want);
@@ -242,6 +243,28 @@ static void test_thin_lines(void **state) {
   hfc_image_free(m);
 }
 
+/* Writes a sample that is foreground (on) or not, straddling the threshold: u in [0, 1) picks
+ * the value, from just at/below half scale to full scale, NaN and -inf. */
+static void put_sample(hfc_image *m, int x, int y, int ch, int on, double u) {
+  void *row = hfc_image_row(m, y);
+  size_t i = (size_t)x * m->channels + ch;
+  float f = on ? (u < 0.3 ? 0.5f : 7.0f) : (u < 0.3 ? 0.49999997f : (u < 0.6 ? NAN : -INFINITY));
+  switch (m->type) {
+    case HFC_PIXEL_U8:
+      ((uint8_t *)row)[i] = (uint8_t)(on ? 128 + u * 127.9 : u * 127.9);
+      break;
+    case HFC_PIXEL_U16:
+      ((uint16_t *)row)[i] = (uint16_t)(on ? 32768 + u * 32767.9 : u * 32767.9);
+      break;
+    case HFC_PIXEL_F16: /* 0.4995 rounds to the half just below 0.5 */
+      ((uint16_t *)row)[i] = hfc_float_to_half(f == 0.49999997f ? 0.4995f : f > 1 ? 1.0f : f);
+      break;
+    case HFC_PIXEL_F32:
+      ((float *)row)[i] = f;
+      break;
+  }
+}
+
 /* Every sample type, channel count and padded stride thresholds at half of full scale. */
 static void test_thresholds(void **state) {
   (void)state;
@@ -267,17 +290,8 @@ static void test_thresholds(void **state) {
           int on = fg[y * w + x];
           /* Values straddling the threshold; other channels hold the opposite. */
           double u = hfc_test_rng_uniform(&rng);
-          for (int ch = 0; ch < c; ch++) {
-            int o_on = ch == 0 ? on : !on;
-            size_t i = (size_t)x * c + ch;
-            void *row = hfc_image_row(m, y);
-            switch (types[t]) {
-              case HFC_PIXEL_U8: ((uint8_t *)row)[i] = (uint8_t)(o_on ? 128 + u * 127.9 : u * 127.9); break;
-              case HFC_PIXEL_U16: ((uint16_t *)row)[i] = (uint16_t)(o_on ? 32768 + u * 32767.9 : u * 32767.9); break;
-              case HFC_PIXEL_F16: ((uint16_t *)row)[i] = hfc_float_to_half(o_on ? (u < 0.3 ? 0.5f : 1.0f) : (u < 0.3 ? 0.4995f : (u < 0.6 ? NAN : -1.0f))); break;
-              case HFC_PIXEL_F32: ((float *)row)[i] = o_on ? (u < 0.3 ? 0.5f : 7.0f) : (u < 0.3 ? 0.49999997f : (u < 0.6 ? NAN : -INFINITY)); break;
-            }
-          }
+          for (int ch = 0; ch < c; ch++)
+            put_sample(m, x, y, ch, ch == 0 ? on : !on, u);
           assert_int_equal(hfc_dt_is_foreground(m, x, y), on);
         }
       HFC_ASSERT_OK(hfc_dt_compute(m, &o, &d));
@@ -333,8 +347,9 @@ static void test_threads_deterministic(void **state) {
   free(fg);
 }
 
-/* Large coordinates: squared distances beyond 2^32 stay exact; big images match the formula
- * for a few isolated targets; and 1024x1024 timing. */
+/* Large coordinates: squared distances up to 65535^2 + 1 (beyond int32) stay exact (to the
+ * float32 step there, 0.004 px); big images match the closed form for a few isolated targets;
+ * and 1024x1024 timing. */
 static void test_large(void **state) {
   (void)state;
   hfc_image *m, *d;
@@ -382,7 +397,8 @@ static void test_large(void **state) {
   HFC_ASSERT_OK(hfc_image_create(n, n, 1, HFC_PIXEL_U8, &m));
   for (int y = 0; y < n; y++)
     for (int x = 0; x < n; x++)
-      ((uint8_t *)hfc_image_row(m, y))[x] = (x - 512) * (x - 512) + (y - 512) * (y - 512) < 90000 ? 255 : 0;
+      ((uint8_t *)hfc_image_row(m, y))[x] =
+          (x - 512) * (x - 512) + (y - 512) * (y - 512) < 90000 ? 255 : 0;
   const int saved = omp_get_max_threads();
   omp_set_num_threads(1);
   for (int sgn = 0; sgn < 2; sgn++) {
