@@ -32,7 +32,7 @@ static const hfc_opt OPTS[] = {
     {"to", 0, HFC_OPT_CHOICE, &cl.to, "SET", "distance to which pixel set (default contour)",
      "contour|foreground|background", 0, 0},
     {"signed", 0, HFC_OPT_FLAG, &cl.signed_dist, NULL,
-     "negative inside the foreground (see --help text)", NULL, 0, 0},
+     "signed field, negative inside the foreground (rules above)", NULL, 0, 0},
     {"max-distance", 0, HFC_OPT_DOUBLE, &cl.max_distance, "D",
      "clamp |distance| to D pixels, infinities included (default 0: no clamp)", NULL, 0, 1e9},
     {0}};
