@@ -13,6 +13,8 @@
 #include <cstring>
 #include <memory>
 #include <new>
+#include <cstdlib>
+#include <ctime>
 #include <string>
 
 extern "C" {
@@ -207,6 +209,16 @@ extern "C" void hfc_oiio_input_close(hfc_oiio_input *handle) {
   delete h;
 }
 
+static std::string fixed_datetime() {
+  time_t t = 0;
+  if (const char *e = std::getenv("SOURCE_DATE_EPOCH")) t = static_cast<time_t>(std::strtoll(e, nullptr, 10));
+  struct tm tmv;
+  gmtime_r(&t, &tmv);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y:%m:%d %H:%M:%S", &tmv);
+  return buf;
+}
+
 extern "C" int hfc_oiio_write(const char *format_path, const char *file_path, const char *label,
                               const hfc_oiio_write_desc *d) {
   try {
@@ -218,6 +230,10 @@ extern "C" int hfc_oiio_write(const char *format_path, const char *file_path, co
     TypeDesc td = to_typedesc(d->type);
     ImageSpec spec(d->width, d->height, d->channels, td);
     spec.attribute("oiio:UnassociatedAlpha", 1);
+    // OIIO stamps EXR/TIFF with the wall-clock DateTime when none is given, which makes two runs
+    // on the same input differ byte-wise. Outputs must be deterministic, so the stamp is fixed:
+    // SOURCE_DATE_EPOCH (the reproducible-builds convention) when set, else the epoch.
+    spec.attribute("DateTime", fixed_datetime());
     std::string fmt = out->format_name();
     if (fmt == "png") spec.attribute("png:compressionLevel", d->png_compression);
     if (fmt == "jpeg") spec.attribute("Compression", "jpeg:" + std::to_string(d->jpeg_quality));

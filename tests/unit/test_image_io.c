@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <sys/stat.h>
 
 #include "core/hfc_error.h"
@@ -242,6 +243,19 @@ static void test_exr_round_trips(void **state) {
   assert_true(isinf(hfc_half_to_float(h[2])) && isinf(hfc_half_to_float(h[3])));
   HFC_ASSERT_NEAR(hfc_half_to_float(h[4]), 123.4375, 0);
   hfc_image_free(back);
+
+  /* Deterministic bytes: OIIO would stamp the wall clock into DateTime; two writes a second
+   * apart must still be identical files (make and checksums rely on it). */
+  const char *p1 = hfc_test_path("det1.exr"), *p2 = hfc_test_path("det2.exr");
+  HFC_ASSERT_OK(hfc_image_write(p1, img, NULL));
+  sleep(1);
+  HFC_ASSERT_OK(hfc_image_write(p2, img, NULL));
+  size_t n1, n2;
+  uint8_t *b1 = hfc_test_read_file(p1, &n1), *b2 = hfc_test_read_file(p2, &n2);
+  assert_int_equal(n1, n2);
+  assert_memory_equal(b1, b2, n1);
+  free(b1);
+  free(b2);
   hfc_image_free(img);
 }
 
