@@ -25,7 +25,7 @@ void hfc_camyaml_free(hfc_camyaml_set *s) {
 }
 
 hfc_camyaml_conv_opts hfc_camyaml_conv_opts_default(void) {
-  return (hfc_camyaml_conv_opts){HFC_CAMYAML_NAME_STEM, 0, -1, ".jpg", 0, 0};
+  return (hfc_camyaml_conv_opts){HFC_CAMYAML_NAME_STEM, 0, -1, ".jpg", 0, 0, NULL};
 }
 
 static int name_ok(const char *s) {
@@ -368,7 +368,8 @@ int hfc_camyaml_write_dir(const char *dir, const hfc_camyaml_set *s) {
 
 /* ---- COLMAP conversion ---- */
 
-static int camera_name(const hfc_colmap_image *g, int naming, char *out, size_t cap) {
+static int camera_name(const char *pre, const hfc_colmap_image *g, int naming, char *out,
+                       size_t cap) {
   const char *name = g->name;
   size_t len;
   if (naming == HFC_CAMYAML_NAME_ID) {
@@ -378,7 +379,7 @@ static int camera_name(const hfc_colmap_image *g, int naming, char *out, size_t 
   if (naming == HFC_CAMYAML_NAME_FOLDER) {
     const char *slash = strchr(name, '/');
     HFC_RETURN_ERROR_IF(!slash || slash == name, HFC_EINVAL,
-                        "image %s: no folder in the name to name the camera by", name);
+                        "%simage %s: no folder in the name to name the camera by", pre, name);
     len = (size_t)(slash - name);
   } else {
     const char *base = strrchr(name, '/');
@@ -387,8 +388,8 @@ static int camera_name(const hfc_colmap_image *g, int naming, char *out, size_t 
     len = dot && dot != base ? (size_t)(dot - name) : strlen(name);
   }
   HFC_RETURN_ERROR_IF(len == 0 || len > MAX_NAME || len >= cap, HFC_EINVAL,
-                      "image %s: cannot make a camera name of 1 to %d characters from it", name,
-                      MAX_NAME);
+                      "%simage %s: cannot make a camera name of 1 to %d characters from it", pre,
+                      name, MAX_NAME);
   for (size_t i = 0; i < len; i++) {
     char ch = name[i];
     int ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
@@ -399,6 +400,11 @@ static int camera_name(const hfc_colmap_image *g, int naming, char *out, size_t 
   return HFC_OK;
 }
 
+/* "label: " or "". */
+static void prefix(char *buf, size_t cap, const char *label) {
+  snprintf(buf, cap, "%s%s", label ? label : "", label ? ": " : "");
+}
+
 static int cmp_cam_name(const void *a, const void *b) {
   return strcmp(((const hfc_camyaml_camera *)a)->name, ((const hfc_camyaml_camera *)b)->name);
 }
@@ -407,7 +413,9 @@ int hfc_camyaml_from_colmap(const hfc_colmap_model *m, const hfc_camyaml_conv_op
                             hfc_camyaml_set **out) {
   *out = NULL;
   hfc_camyaml_conv_opts o = opts ? *opts : hfc_camyaml_conv_opts_default();
-  HFC_RETURN_ERROR_IF(m->n_images == 0, HFC_EINVAL, "the COLMAP model has no images");
+  char pre[4200];
+  prefix(pre, sizeof pre, o.label);
+  HFC_RETURN_ERROR_IF(m->n_images == 0, HFC_EINVAL, "%sthe COLMAP model has no images", pre);
   int rc = HFC_OK;
   hfc_camyaml_set *s = calloc(1, sizeof *s);
   if (!s) return hfc_error_set(HFC_ENOMEM, "out of memory");
@@ -418,16 +426,16 @@ int hfc_camyaml_from_colmap(const hfc_colmap_model *m, const hfc_camyaml_conv_op
     const hfc_colmap_image *g = &m->images[i];
     hfc_camyaml_camera *c = &s->cameras[i];
     char name[MAX_NAME + 32];
-    HFC_CHECK_GOTO(rc, camera_name(g, o.naming, name, sizeof name), out);
+    HFC_CHECK_GOTO(rc, camera_name(pre, g, o.naming, name, sizeof name), out);
     if (!(c->name = hfc_strdup(name))) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
     s->n_cameras = i + 1;
     long ci = hfc_colmap_find_camera(m, g->camera_id);
     if (ci < 0)
-      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "image %s: camera_id %" PRIu32 " does not exist", g->name,
-                    g->camera_id);
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%simage %s: camera_id %" PRIu32 " does not exist", pre,
+                    g->name, g->camera_id);
     const hfc_camera *cam = &m->cameras[ci].cam;
-    char label[4200];
-    snprintf(label, sizeof label, "image %s: camera_id %" PRIu32, g->name, g->camera_id);
+    char label[8500];
+    snprintf(label, sizeof label, "%simage %s: camera_id %" PRIu32, pre, g->name, g->camera_id);
     HFC_CHECK_GOTO(rc, hfc_camera_get_intrinsics(cam, label, &c->K), out);
     c->K.cx -= shift;
     c->K.cy -= shift;
@@ -435,7 +443,7 @@ int hfc_camyaml_from_colmap(const hfc_colmap_model *m, const hfc_camyaml_conv_op
     c->height = cam->height;
     double q[4] = {g->qvec[0], g->qvec[1], g->qvec[2], g->qvec[3]};
     if (hfc_rot_quat_normalize(q) != HFC_OK)
-      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "image %s: quaternion has zero norm", g->name);
+      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%simage %s: quaternion has zero norm", pre, g->name);
     hfc_rot_quat_to_matrix(q, c->R);
     memcpy(c->t, g->tvec, sizeof c->t);
     c->has_pose = 1;
@@ -443,8 +451,8 @@ int hfc_camyaml_from_colmap(const hfc_colmap_model *m, const hfc_camyaml_conv_op
   qsort(s->cameras, s->n_cameras, sizeof *s->cameras, cmp_cam_name);
   for (size_t i = 1; i < s->n_cameras; i++)
     if (strcmp(s->cameras[i].name, s->cameras[i - 1].name) == 0)
-      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "two images map to the camera name \"%s\"; choose "
-                    "another naming", s->cameras[i].name);
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%stwo images map to the camera name \"%s\"; choose "
+                    "another naming", pre, s->cameras[i].name);
   *out = s;
   s = NULL;
 out:
@@ -457,10 +465,12 @@ int hfc_camyaml_to_colmap(const hfc_camyaml_set *s, const hfc_camyaml_conv_opts 
   *out = NULL;
   hfc_camyaml_conv_opts o = opts ? *opts : hfc_camyaml_conv_opts_default();
   const char *ext = o.image_ext ? o.image_ext : ".jpg";
+  char pre[4200];
+  prefix(pre, sizeof pre, o.label);
   HFC_RETURN_ERROR_IF(strlen(ext) > 32 || strpbrk(ext, " \t\r\n/"), HFC_EINVAL,
-                      "image extension \"%.40s\" must be short and contain no space or '/'", ext);
-  HFC_FORWARD_IF_ERROR(hfc_camyaml_check(s, "camera set"));
-  HFC_RETURN_ERROR_IF(s->n_cameras > UINT32_MAX - 1, HFC_ERANGE, "too many cameras");
+                      "%simage extension \"%.40s\" must be short and contain no space or '/'", pre, ext);
+  HFC_FORWARD_IF_ERROR(hfc_camyaml_check(s, o.label ? o.label : "camera set"));
+  HFC_RETURN_ERROR_IF(s->n_cameras > UINT32_MAX - 1, HFC_ERANGE, "%stoo many cameras", pre);
   hfc_colmap_model *m;
   HFC_FORWARD_IF_ERROR(hfc_colmap_model_create(&m));
   int rc = HFC_OK;
@@ -470,8 +480,8 @@ int hfc_camyaml_to_colmap(const hfc_camyaml_set *s, const hfc_camyaml_conv_opts 
   double shift = o.no_pixel_shift ? 0.0 : 0.5;
   for (size_t i = 0; i < s->n_cameras; i++) {
     const hfc_camyaml_camera *c = &s->cameras[i];
-    char label[MAX_NAME + 32];
-    snprintf(label, sizeof label, "camera \"%s\"", c->name);
+    char label[4500];
+    snprintf(label, sizeof label, "%scamera \"%s\"", pre, c->name);
     if (!c->has_pose) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no pose (extri.yml)", label);
     int w = c->width ? c->width : o.default_width, h = c->height ? c->height : o.default_height;
     if (w <= 0 || h <= 0)

@@ -84,9 +84,10 @@ typedef struct hfc_camyaml_conv_opts {
   int colmap_model;          /* YAML -> COLMAP camera model id; -1: smallest exact */
   const char *image_ext;     /* YAML -> COLMAP image name = camera name + this (".jpg") */
   int default_width, default_height; /* YAML -> COLMAP size when H_/W_ are absent; 0: error */
+  const char *label;         /* names the source in messages ("calib/"); NULL: none */
 } hfc_camyaml_conv_opts;
 
-/* {STEM, 0, -1, ".jpg", 0, 0} */
+/* {STEM, 0, -1, ".jpg", 0, 0, NULL} */
 hfc_camyaml_conv_opts hfc_camyaml_conv_opts_default(void);
 
 /* One YAML camera per COLMAP image, sorted by camera name; intrinsics from the image's camera,

@@ -1,0 +1,163 @@
+/* hfc-camconv: converts camera sets between COLMAP models (text or binary) and EasyMocap
+ * intri.yml/extri.yml folders. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "core/hfc_cli.h"
+#include "core/hfc_error.h"
+#include "core/hfc_log.h"
+#include "core/hfc_path.h"
+#include "io/hfc_camyaml.h"
+#include "io/hfc_colmap.h"
+
+enum { FMT_AUTO = 0, FMT_COLMAP = 1, FMT_EASYMOCAP = 2 };
+static const char *const FMT_NAME[] = {"auto", "COLMAP", "EasyMocap"};
+
+static struct cmdline {
+  int input_format, format, output_type, names, camera_model, no_pixel_shift;
+  const char *image_ext, *image_size;
+  int width, height; /* parsed --image-size */
+} cl = {FMT_AUTO, FMT_AUTO, -1, 0, 0, 0, ".jpg", NULL, 0, 0};
+
+static const hfc_opt OPTS[] = {
+    {"input-format", 0, HFC_OPT_CHOICE, &cl.input_format, "FMT",
+     "what IN holds (auto: detected from the files present)", "auto|colmap|easymocap", 0, 0},
+    {"format", 'f', HFC_OPT_CHOICE, &cl.format, "FMT",
+     "what to write (auto: the other format than IN's)", "auto|colmap|easymocap", 0, 0},
+    {"output-type", 't', HFC_OPT_CHOICE, &cl.output_type, "TYPE",
+     "COLMAP files to write (default txt; alone, it implies --format colmap)", "txt|bin", 0, 0},
+    {"names", 0, HFC_OPT_CHOICE, &cl.names, "RULE",
+     "camera names from image names: without extension, first folder, or image_id (default "
+     "stem)", "stem|folder|id", 0, 0},
+    {"image-ext", 0, HFC_OPT_STRING, &cl.image_ext, "EXT",
+     "COLMAP image name = camera name + EXT (default .jpg)", NULL, 0, 0},
+    {"camera-model", 0, HFC_OPT_CHOICE, &cl.camera_model, "MODEL",
+     "COLMAP model to write (auto: the smallest that holds the values exactly)",
+     "auto|SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV|FULL_OPENCV", 0, 0},
+    {"no-pixel-shift", 0, HFC_OPT_FLAG, &cl.no_pixel_shift, NULL,
+     "copy cx, cy unchanged (default: COLMAP cx = OpenCV cx + 0.5)", NULL, 0, 0},
+    {"image-size", 0, HFC_OPT_STRING, &cl.image_size, "WxH",
+     "image size for cameras without H_/W_ in intri.yml", NULL, 0, 0},
+    {0}};
+
+static const hfc_tool TOOL = {
+    "hfc-camconv", "convert camera sets between COLMAP models and EasyMocap YAML",
+    "hfc-camconv [options] IN OUT",
+    "IN and OUT are folders. A COLMAP folder holds cameras, images and points3D as .bin (read\n"
+    "in preference, as COLMAP does) or .txt; an EasyMocap folder holds intri.yml and extri.yml.\n"
+    "OUT is created when missing; its files are replaced atomically, and nothing is written when\n"
+    "IN is bad. COLMAP -> COLMAP keeps the whole model (2D and 3D points); conversions to\n"
+    "EasyMocap keep one camera per image (intrinsics, size, pose). COLMAP puts the centre of the\n"
+    "top-left pixel at (0.5, 0.5), OpenCV at (0, 0): the principal point moves by 0.5 px.",
+    "hfc-camconv sparse/0 calib/   # COLMAP model -> calib/intri.yml, calib/extri.yml",
+    OPTS, 2, 2};
+
+static int model_id_of_choice(int choice) {
+  static const int ids[] = {-1, HFC_CAMERA_SIMPLE_PINHOLE, HFC_CAMERA_PINHOLE,
+                            HFC_CAMERA_SIMPLE_RADIAL, HFC_CAMERA_RADIAL, HFC_CAMERA_OPENCV,
+                            HFC_CAMERA_FULL_OPENCV};
+  return ids[choice];
+}
+
+static int is_dir(const char *p) {
+  struct stat st;
+  return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+static int detect_input(const char *in) {
+  if (!hfc_path_exists(in)) return hfc_error_set(HFC_ENOENT, "%s: no such folder", in);
+  if (!is_dir(in)) return hfc_error_set(HFC_EINVAL, "%s: not a folder", in);
+  int easy = hfc_camyaml_detect(in);
+  int colmap = hfc_colmap_detect(in);
+  if (cl.input_format == FMT_EASYMOCAP || (cl.input_format == FMT_AUTO && easy && colmap < 0))
+    return FMT_EASYMOCAP;
+  if (cl.input_format == FMT_COLMAP) {
+    if (colmap < 0) return colmap; /* names the missing file */
+    return FMT_COLMAP;
+  }
+  if (colmap >= 0 && !easy) return FMT_COLMAP;
+  if (colmap >= 0 && easy)
+    return hfc_error_set(HFC_EINVAL, "%s: holds both a COLMAP model and intri.yml (choose with "
+                         "--input-format)", in);
+  /* Neither: report an incomplete COLMAP model precisely, else both expectations. */
+  if (strstr(hfc_error_message(), "incomplete")) return colmap;
+  return hfc_error_set(HFC_EFORMAT, "%s: neither a COLMAP model (cameras, images, points3D "
+                       ".txt/.bin) nor an EasyMocap folder (intri.yml, extri.yml)", in);
+}
+
+static int run(const char *in, const char *out) {
+  int rc = HFC_OK;
+  hfc_colmap_model *model = NULL;
+  hfc_camyaml_set *set = NULL;
+  char label[4200];
+  hfc_camyaml_conv_opts o = hfc_camyaml_conv_opts_default();
+  o.naming = cl.names;
+  o.no_pixel_shift = cl.no_pixel_shift;
+  o.colmap_model = model_id_of_choice(cl.camera_model);
+  o.image_ext = cl.image_ext;
+  o.default_width = cl.width;
+  o.default_height = cl.height;
+  int from = detect_input(in);
+  if (from < 0) return from;
+  /* --output-type alone asks for COLMAP output (txt <-> bin from a COLMAP input). */
+  int to = cl.format != FMT_AUTO ? cl.format
+           : cl.output_type >= 0 ? FMT_COLMAP
+           : (from == FMT_COLMAP ? FMT_EASYMOCAP : FMT_COLMAP);
+  snprintf(label, sizeof label, "%s", in);
+  o.label = label;
+
+  if (from == FMT_COLMAP) HFC_CHECK_GOTO(rc, hfc_colmap_read(in, &model), done);
+  else HFC_CHECK_GOTO(rc, hfc_camyaml_read_dir(in, &set), done);
+  if (from == FMT_COLMAP && to == FMT_EASYMOCAP)
+    HFC_CHECK_GOTO(rc, hfc_camyaml_from_colmap(model, &o, &set), done);
+  if (from == FMT_EASYMOCAP && to == FMT_COLMAP)
+    HFC_CHECK_GOTO(rc, hfc_camyaml_to_colmap(set, &o, &model), done);
+  /* Check before creating OUT, so that a bad input leaves no folder behind. */
+  if (to == FMT_COLMAP) HFC_CHECK_GOTO(rc, hfc_colmap_model_check(model, in), done);
+  else HFC_CHECK_GOTO(rc, hfc_camyaml_check(set, in), done);
+
+  if (hfc_path_exists(out) && !is_dir(out))
+    HFC_FAIL_GOTO(rc, done, HFC_EINVAL, "%s: exists and is not a folder", out);
+  HFC_CHECK_GOTO(rc, hfc_path_mkdirs(out), done);
+  if (to == FMT_COLMAP) {
+    hfc_colmap_type type = cl.output_type == 1 ? HFC_COLMAP_BINARY : HFC_COLMAP_TEXT;
+    HFC_CHECK_GOTO(rc, hfc_colmap_write(out, model, type), done);
+    /* COLMAP reads .bin first: stale binaries beside new text would win. */
+    if (type == HFC_COLMAP_TEXT && hfc_colmap_detect(out) == HFC_COLMAP_BINARY)
+      hfc_warn("%s: also holds a binary model, which COLMAP reads instead of the new text", out);
+    hfc_info("%s: wrote a COLMAP %s model: %zu cameras, %zu images, %zu points3D", out,
+             type == HFC_COLMAP_TEXT ? "text" : "binary", model->n_cameras, model->n_images,
+             model->n_points3d);
+  } else {
+    HFC_CHECK_GOTO(rc, hfc_camyaml_write_dir(out, set), done);
+    hfc_info("%s: wrote intri.yml and extri.yml: %zu cameras (from %s)", out, set->n_cameras,
+             FMT_NAME[from]);
+  }
+done:
+  hfc_colmap_model_free(model);
+  hfc_camyaml_free(set);
+  return rc;
+}
+
+/* Option checks that need no input: usage errors (exit 2). */
+static int opts_check(void) {
+  if (cl.output_type >= 0 && cl.format == FMT_EASYMOCAP)
+    return hfc_error_set(HFC_EINVAL, "--output-type applies to COLMAP output only");
+  if (cl.image_size) {
+    char extra;
+    if (sscanf(cl.image_size, "%dx%d%c", &cl.width, &cl.height, &extra) != 2 || cl.width < 1 ||
+        cl.height < 1)
+      return hfc_error_set(HFC_EINVAL, "--image-size: \"%s\" is not WIDTHxHEIGHT", cl.image_size);
+  }
+  return HFC_OK;
+}
+
+int main(int argc, char **argv) {
+  int argi, rc = hfc_cli_parse(&TOOL, argc, argv, &argi);
+  if (!rc) rc = opts_check();
+  if (rc) return hfc_cli_exit(&TOOL, rc);
+  if (run(argv[argi], argv[argi + 1]) < 0) return hfc_cli_fail(&TOOL);
+  return 0;
+}
