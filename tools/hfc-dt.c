@@ -124,6 +124,16 @@ out:
   return rc;
 }
 
+struct batch {
+  char **inputs;
+  const hfc_dt_opts *opts;
+};
+
+static int process_one(void *ctx, int i) {
+  struct batch *b = ctx;
+  return process(b->inputs[i], b->opts);
+}
+
 int main(int argc, char **argv) {
   cl.to = HFC_DT_TO_CONTOUR;
   int argi, rc = hfc_cli_parse(&TOOL, argc, argv, &argi);
@@ -135,27 +145,6 @@ int main(int argc, char **argv) {
   if (rc == HFC_OK) rc = hfc_dt_opts_check(&opts);
   if (rc < 0) return hfc_cli_exit(&TOOL, rc);
 
-  int *status = hfc_calloc_array((size_t)n, sizeof *status);
-  char(*msgs)[MSG_CAP] = hfc_calloc_array((size_t)n, sizeof *msgs);
-  if (!status || !msgs) {
-    free(status);
-    free(msgs);
-    return hfc_cli_fail(&TOOL);
-  }
-  /* Files in parallel; one file alone keeps the threads for its own rows. Messages are kept
-   * per file and printed in input order, so stderr does not depend on scheduling either. */
-#pragma omp parallel for schedule(dynamic, 1) if (n > 1)
-  for (int i = 0; i < n; i++) {
-    status[i] = process(inputs[i], &opts);
-    if (status[i] < 0) snprintf(msgs[i], MSG_CAP, "%s", hfc_error_message());
-  }
-  int failed = 0;
-  for (int i = 0; i < n; i++)
-    if (status[i] < 0) {
-      fprintf(stderr, "%s: %s\n", TOOL.name, msgs[i]);
-      failed++;
-    }
-  free(status);
-  free(msgs);
-  return failed ? 1 : 0;
+  struct batch b = {inputs, &opts};
+  return hfc_cli_run_batch(&TOOL, "distance transforms", n, process_one, &b);
 }

@@ -6,9 +6,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
 #include "core/hfc_log.h"
+#include "core/hfc_progress.h"
 #include "core/hfc_threads.h"
 
 #define HFC_VERSION "0.1.0"
@@ -184,4 +186,35 @@ int hfc_cli_fail(const hfc_tool *t) {
   const char *m = hfc_error_message();
   fprintf(stderr, "%s: %s\n", t->name, *m ? m : "failed (no message recorded: a bug)");
   return 1;
+}
+
+enum { BATCH_MSG_CAP = 1024 };
+
+int hfc_cli_run_batch(const hfc_tool *t, const char *what, int n, int (*fn)(void *ctx, int i),
+                      void *ctx) {
+  if (n <= 0) return 0;
+  int *status = hfc_calloc_array((size_t)n, sizeof *status);
+  char(*msgs)[BATCH_MSG_CAP] = hfc_calloc_array((size_t)n, sizeof *msgs);
+  if (!status || !msgs) {
+    free(status);
+    free(msgs);
+    return hfc_cli_fail(t);
+  }
+  hfc_progress *pg = hfc_progress_create(what, n);
+#pragma omp parallel for schedule(dynamic, 1) if (n > 1)
+  for (int i = 0; i < n; i++) {
+    status[i] = fn(ctx, i);
+    if (status[i] < 0) snprintf(msgs[i], BATCH_MSG_CAP, "%s", hfc_error_message());
+    hfc_progress_add(pg, 1);
+  }
+  hfc_progress_free(pg);
+  int failed = 0;
+  for (int i = 0; i < n; i++) {
+    if (status[i] >= 0) continue;
+    fprintf(stderr, "%s: %s\n", t->name, *msgs[i] ? msgs[i] : "failed (no message recorded: a bug)");
+    failed++;
+  }
+  free(status);
+  free(msgs);
+  return failed ? 1 : 0;
 }

@@ -56,6 +56,15 @@ int hfc_cli_exit(const hfc_tool *tool, int rc);
 /* For a failed run: prints "<tool>: <message>" (the recorded error) and returns 1. */
 int hfc_cli_fail(const hfc_tool *tool);
 
+/* Runs fn(ctx, i) for every i in [0, n): in parallel over items (OpenMP, dynamic schedule; a
+ * single item runs alone and keeps the threads for its own loops), with a progress bar labelled
+ * `what` (shown only on a terminal, after a second). fn returns a status and records its message
+ * as usual; every failure is printed as "<tool>: <message>" in item order once all items ran, so
+ * stderr does not depend on scheduling. The other items still run: in a batch of frames one bad
+ * frame does not cost the rest. Returns the exit code: 0 when all succeeded, else 1. */
+int hfc_cli_run_batch(const hfc_tool *tool, const char *what, int n,
+                      int (*fn)(void *ctx, int i), void *ctx);
+
 /* Prints the --help text to stdout. */
 void hfc_cli_print_help(const hfc_tool *tool);
 

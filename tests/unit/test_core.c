@@ -15,6 +15,7 @@
 #include "core/hfc_error.h"
 #include "core/hfc_image.h"
 #include "core/hfc_path.h"
+#include "core/hfc_progress.h"
 #include "core/hfc_threads.h"
 
 static int detect(int bad) {
@@ -210,12 +211,81 @@ static void test_cli_parse(void **state) {
   HFC_ASSERT_FAILS_WITH(parse(4, many, &argi), "at most 2");
 }
 
+/* Runs body with stderr sent to a file and returns that file's contents (caller frees). */
+static char *capture_stderr(void (*body)(void)) {
+  const char *path = hfc_test_path("stderr.txt");
+  fflush(stderr);
+  int saved = dup(2);
+  FILE *f = fopen(path, "w");
+  dup2(fileno(f), 2);
+  body();
+  fflush(stderr);
+  dup2(saved, 2);
+  close(saved);
+  fclose(f);
+  size_t n;
+  return (char *)hfc_test_read_file(path, &n);
+}
+
+static void progress_body(void) {
+  hfc_progress_force(1);
+  hfc_progress *p = hfc_progress_create("frames", 4);
+  hfc_progress_update(p, 1); /* before a second has passed: not drawn */
+  sleep(1);
+  hfc_progress_add(p, 2);    /* drawn: 3/4 */
+  hfc_progress_update(p, 4);
+  hfc_progress_free(p);      /* final line: 4/4 */
+  hfc_progress_force(0);
+  p = hfc_progress_create("quiet", 2); /* forced off: never drawn */
+  sleep(1);
+  hfc_progress_update(p, 2);
+  hfc_progress_free(p);
+  hfc_progress_force(-1);
+}
+
+static void test_progress(void **state) {
+  (void)state;
+  char *err = capture_stderr(progress_body);
+  assert_non_null(strstr(err, "frames ["));
+  assert_non_null(strstr(err, "3/4"));
+  assert_non_null(strstr(err, "4/4"));
+  assert_null(strstr(err, "1/4"));
+  assert_null(strstr(err, "quiet"));
+  assert_int_equal(err[strlen(err) - 1], '\n');
+  free(err);
+}
+
+static int batch_fn(void *ctx, int i) {
+  int *ran = ctx;
+  ran[i]++;
+  if (i == 1 || i == 3) return hfc_error_set(HFC_EFORMAT, "item%d.png: not a PNG file", i);
+  return HFC_OK;
+}
+
+static int batch_rc;
+static int batch_ran[6];
+static void batch_body(void) {
+  batch_rc = hfc_cli_run_batch(&CLI_TOOL, "items", 6, batch_fn, batch_ran);
+}
+
+static void test_cli_batch(void **state) {
+  (void)state;
+  hfc_threads_set(2);
+  char *err = capture_stderr(batch_body);
+  assert_int_equal(batch_rc, 1);
+  for (int i = 0; i < 6; i++) assert_int_equal(batch_ran[i], 1); /* failures do not stop it */
+  assert_string_equal(err, "hfc-test: item1.png: not a PNG file\n"
+                           "hfc-test: item3.png: not a PNG file\n");
+  free(err);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_error_propagation), cmocka_unit_test(test_alloc_overflow),
       cmocka_unit_test(test_path_templates),    cmocka_unit_test(test_atomic_files),
       cmocka_unit_test(test_image_convert),     cmocka_unit_test(test_half_float),
-      cmocka_unit_test(test_cli_parse),
+      cmocka_unit_test(test_cli_parse),         cmocka_unit_test(test_progress),
+      cmocka_unit_test(test_cli_batch),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
