@@ -10,8 +10,8 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
+#include "core/hfc_file.h"
 #include "core/hfc_path.h"
-#include "io/hfc_camslurp.h"
 #include "shim/hfc_cvyaml_shim.h"
 
 #define MAX_YAML_BYTES ((size_t)64 << 20)
@@ -210,12 +210,12 @@ out:
 
 int hfc_camyaml_read(const char *intri_path, const char *extri_path, hfc_camyaml_set **out) {
   *out = NULL;
-  char *bi = NULL, *be = NULL;
+  uint8_t *bi = NULL, *be = NULL;
   size_t ni = 0, ne = 0;
   int rc = HFC_OK;
-  HFC_CHECK_GOTO(rc, hfc__camslurp_read(intri_path, MAX_YAML_BYTES, &bi, &ni), out);
-  if (extri_path) HFC_CHECK_GOTO(rc, hfc__camslurp_read(extri_path, MAX_YAML_BYTES, &be, &ne), out);
-  rc = hfc_camyaml_parse(bi, ni, intri_path, be, ne, extri_path, out);
+  HFC_CHECK_GOTO(rc, hfc_file_read_all(intri_path, MAX_YAML_BYTES, &bi, &ni), out);
+  if (extri_path) HFC_CHECK_GOTO(rc, hfc_file_read_all(extri_path, MAX_YAML_BYTES, &be, &ne), out);
+  rc = hfc_camyaml_parse((const char *)bi, ni, intri_path, (const char *)be, ne, extri_path, out);
 out:
   free(bi);
   free(be);

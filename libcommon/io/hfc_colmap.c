@@ -19,8 +19,8 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
+#include "core/hfc_file.h"
 #include "core/hfc_path.h"
-#include "io/hfc_camslurp.h"
 
 static const char *const FILE_BASE[3] = {"cameras", "images", "points3D"};
 
@@ -902,12 +902,12 @@ int hfc_colmap_read_type(const char *dir, hfc_colmap_type type, hfc_colmap_model
   hfc_colmap_model *m;
   HFC_FORWARD_IF_ERROR(hfc_colmap_model_create(&m));
   int rc = HFC_OK;
-  char *buf = NULL;
+  uint8_t *buf = NULL;
   for (int f = 0; f < 3; f++) {
     char p[4096];
     size_t n;
     HFC_CHECK_GOTO(rc, file_path(p, sizeof p, dir, (hfc_colmap_file)f, type), out);
-    HFC_CHECK_GOTO(rc, hfc__camslurp_read(p, HFC_COLMAP_MAX_FILE, &buf, &n), out);
+    HFC_CHECK_GOTO(rc, hfc_file_read_all(p, HFC_COLMAP_MAX_FILE, &buf, &n), out);
     HFC_CHECK_GOTO(rc, hfc_colmap_parse(m, (hfc_colmap_file)f, type, buf, n, p), out);
     free(buf);
     buf = NULL;

@@ -12,6 +12,7 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
+#include "core/hfc_file.h"
 #include "io/hfc_textscan.h"
 
 typedef struct vec {
@@ -471,7 +472,7 @@ int hfc_obj_read(const char *path, hfc_mesh **out) {
   *out = NULL;
   uint8_t *buf;
   size_t n;
-  HFC_FORWARD_IF_ERROR(hfc__file_read_all(path, &buf, &n));
+  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, HFC_FILE_NO_LIMIT, &buf, &n));
   int rc = hfc_obj_parse(buf, n, path, out);
   free(buf);
   return rc;

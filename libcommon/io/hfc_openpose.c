@@ -3,17 +3,16 @@
 #include "io/hfc_openpose.h"
 
 #include <cjson/cJSON.h>
-#include <errno.h>
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
+#include "core/hfc_file.h"
 
 /* ---------------------------------------------------------------------------------------------
  * Joint names */
@@ -454,47 +453,11 @@ out:
 
 int hfc_openpose_read(const char *path, hfc_openpose_frame **out) {
   *out = NULL;
-  FILE *fp = fopen(path, "rb");
-  if (!fp) {
-    int e = errno;
-    if (e == ENOENT) return hfc_error_set(HFC_ENOENT, "%s: no such file", path);
-    return hfc_error_set(HFC_EIO, "%s: cannot open: %s", path, strerror(e));
-  }
-  int rc = HFC_OK;
-  char *buf = NULL;
-  size_t len = 0, cap = 0;
-  struct stat st;
-  if (fstat(fileno(fp), &st) == 0) {
-    if (S_ISDIR(st.st_mode)) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: is a folder, not a file", path);
-    if (S_ISREG(st.st_mode) && (uint64_t)st.st_size > HFC_OPENPOSE_MAX_BYTES)
-      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: %lld bytes, more than the %zu MiB limit of a keypoint file",
-                    path, (long long)st.st_size, HFC_OPENPOSE_MAX_BYTES >> 20);
-  }
-  /* Read in chunks rather than trusting st_size, so pipes and growing files work too. */
-  for (;;) {
-    if (len == cap) {
-      size_t ncap = cap ? 2 * cap : 16384;
-      if (ncap > HFC_OPENPOSE_MAX_BYTES + 1) ncap = HFC_OPENPOSE_MAX_BYTES + 1;
-      if (ncap == cap)
-        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: more than the %zu MiB limit of a keypoint file", path,
-                      HFC_OPENPOSE_MAX_BYTES >> 20);
-      char *nb = hfc_realloc_array(buf, ncap, 1);
-      if (!nb) {
-        rc = HFC_ENOMEM;
-        goto out;
-      }
-      buf = nb;
-      cap = ncap;
-    }
-    size_t got = fread(buf + len, 1, cap - len, fp);
-    len += got;
-    if (got == 0) break;
-  }
-  if (ferror(fp)) HFC_FAIL_GOTO(rc, out, HFC_EIO, "%s: cannot read: %s", path, strerror(errno));
-  rc = hfc_openpose_parse(buf, len, path, out);
-out:
+  uint8_t *buf;
+  size_t len;
+  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, HFC_OPENPOSE_MAX_BYTES, &buf, &len));
+  int rc = hfc_openpose_parse(buf, len, path, out);
   free(buf);
-  fclose(fp);
   return rc;
 }
 

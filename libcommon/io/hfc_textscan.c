@@ -1,56 +1,9 @@
 #include "io/hfc_textscan.h"
 
-#include <errno.h>
-#include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
-#include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
-
-int hfc__file_read_all(const char *path, uint8_t **buf, size_t *n) {
-  *buf = NULL;
-  *n = 0;
-  int fd = open(path, O_RDONLY);
-  if (fd < 0) {
-    int e = errno;
-    return e == ENOENT ? hfc_error_set(HFC_ENOENT, "%s: no such file", path)
-                       : hfc_error_set(HFC_EIO, "%s: cannot open: %s", path, strerror(e));
-  }
-  int rc = HFC_OK;
-  uint8_t *b = NULL;
-  struct stat st;
-  if (fstat(fd, &st) != 0) HFC_FAIL_GOTO(rc, out, HFC_EIO, "%s: cannot stat: %s", path, strerror(errno));
-  if (S_ISDIR(st.st_mode)) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: is a folder, not a file", path);
-  /* Regular files are read in one block of their size; pipes grow as they deliver. */
-  size_t cap = S_ISREG(st.st_mode) ? (size_t)st.st_size + 1 : 65536, len = 0;
-  if (!(b = hfc_malloc_array(cap, 1))) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: file too large to read", path);
-  for (;;) {
-    if (len + 1 >= cap) {
-      uint8_t *nb = hfc_realloc_array(b, cap * 2, 1);
-      if (!nb) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: file too large to read", path);
-      b = nb;
-      cap *= 2;
-    }
-    ssize_t got = read(fd, b + len, cap - 1 - len);
-    if (got < 0) {
-      if (errno == EINTR) continue;
-      HFC_FAIL_GOTO(rc, out, HFC_EIO, "%s: cannot read: %s", path, strerror(errno));
-    }
-    if (got == 0) break;
-    len += (size_t)got;
-  }
-  b[len] = 0;
-  *buf = b;
-  *n = len;
-  b = NULL;
-out:
-  free(b);
-  close(fd);
-  return rc;
-}
 
 int hfc__c_locale_begin(hfc__c_locale *s) {
   s->c = newlocale(LC_ALL_MASK, "C", (locale_t)0);

@@ -1,16 +1,12 @@
-/* Private helpers shared by the text-format readers and writers (PLY, OBJ): whole-file reads,
- * a C-locale scope for printf/strtod, and locale-independent number parsing from a buffer
- * that need not be NUL-terminated. Not a public header: symbols are hfc__. */
+/* Private helpers shared by the text-format readers and writers (PLY, OBJ): a C-locale scope
+ * for printf/strtod, and locale-independent number parsing from a buffer that need not be
+ * NUL-terminated. Not a public header: symbols are hfc__. */
 #ifndef HFC_TEXTSCAN_H
 #define HFC_TEXTSCAN_H
 
 #include <locale.h>
 #include <stddef.h>
 #include <stdint.h>
-
-/* Reads the whole file. *buf (caller frees with free()) holds *n bytes plus a terminating NUL.
- * Errors: "<path>: no such file" (HFC_ENOENT), "<path>: cannot read: ..." (HFC_EIO). */
-int hfc__file_read_all(const char *path, uint8_t **buf, size_t *n);
 
 /* While a scope is open, this thread formats and parses numbers in the C locale, whatever
  * setlocale the program did ("%.9g" writes '.', never ','). */
