@@ -100,16 +100,6 @@ static void draw_text(hfc_image *sheet, int x0, int y0, int x_end, const char *t
 
 /* ---- display mapping ---- */
 
-static float load(const void *row, size_t i, hfc_pixel_type t) {
-  switch (t) {
-    case HFC_PIXEL_U8: return (float)((const uint8_t *)row)[i] * (1.0f / 255.0f);
-    case HFC_PIXEL_U16: return (float)((const uint16_t *)row)[i] * (1.0f / 65535.0f);
-    case HFC_PIXEL_F16: return hfc_half_to_float(((const uint16_t *)row)[i]);
-    case HFC_PIXEL_F32: return ((const float *)row)[i];
-  }
-  return 0.0f;
-}
-
 /* Display value in 0..1: +inf (and anything above 1 after scaling) white, NaN and -inf black. */
 static float show(float v, float scale) {
   if (isnan(v)) return 0.0f;
@@ -125,7 +115,7 @@ static float data_scale(const hfc_image *img) {
   for (int32_t y = 0; y < img->height; y++) {
     const void *row = hfc_image_row(img, y);
     for (int32_t x = 0; x < img->width; x++) {
-      float v = load(row, (size_t)x * c, img->type);
+      float v = hfc_image_sample_f32(row, (size_t)x * c, img->type);
       if (isfinite(v) && v > mx) mx = v;
     }
   }
@@ -137,9 +127,10 @@ static void pixel_rgb(const hfc_image *img, int32_t x, int32_t y, float scale, f
   const void *row = hfc_image_row(img, y);
   int c = img->channels;
   size_t i = (size_t)x * (size_t)c;
-  float a = (c == 2 || c == 4) ? show(load(row, i + (size_t)c - 1, img->type), 1.0f) : 1.0f;
+  float a = (c == 2 || c == 4) ? show(hfc_image_sample_f32(row, i + (size_t)c - 1, img->type), 1.0f)
+                                : 1.0f;
   for (int k = 0; k < 3; k++) {
-    float v = show(load(row, i + (size_t)(c >= 3 ? k : 0), img->type), scale);
+    float v = show(hfc_image_sample_f32(row, i + (size_t)(c >= 3 ? k : 0), img->type), scale);
     rgb[k] = a * v + (1.0f - a) * (float)BACKGROUND;
   }
 }

@@ -118,16 +118,6 @@ uint16_t hfc_float_to_half(float f) {
   return (uint16_t)(sign | h);
 }
 
-static float load(const void *row, size_t i, hfc_pixel_type t) {
-  switch (t) {
-    case HFC_PIXEL_U8: return (float)((const uint8_t *)row)[i] * (1.0f / 255.0f);
-    case HFC_PIXEL_U16: return (float)((const uint16_t *)row)[i] * (1.0f / 65535.0f);
-    case HFC_PIXEL_F16: return hfc_half_to_float(((const uint16_t *)row)[i]);
-    case HFC_PIXEL_F32: return ((const float *)row)[i];
-  }
-  return 0.0f;
-}
-
 static double clamp01(float v) { return v > 0.0f ? (v < 1.0f ? v : 1.0) : 0.0; } /* NaN -> 0 */
 
 static void store(void *row, size_t i, hfc_pixel_type t, float v) {
@@ -150,7 +140,7 @@ int hfc_image_convert(const hfc_image *src, hfc_pixel_type type, hfc_image **out
     } else if (src->type == type) {
       memcpy(d, s, n * hfc_pixel_type_size(type));
     } else {
-      for (size_t i = 0; i < n; i++) store(d, i, type, load(s, i, src->type));
+      for (size_t i = 0; i < n; i++) store(d, i, type, hfc_image_sample_f32(s, i, src->type));
     }
   }
   return HFC_OK;

@@ -150,16 +150,6 @@ out:
 
 /* ---- channel conversion ---- */
 
-static float load(const void *row, size_t i, hfc_pixel_type t) {
-  switch (t) {
-    case HFC_PIXEL_U8: return (float)((const uint8_t *)row)[i] * (1.0f / 255.0f);
-    case HFC_PIXEL_U16: return (float)((const uint16_t *)row)[i] * (1.0f / 65535.0f);
-    case HFC_PIXEL_F16: return hfc_half_to_float(((const uint16_t *)row)[i]);
-    case HFC_PIXEL_F32: return ((const float *)row)[i];
-  }
-  return 0.0f;
-}
-
 static void store(void *row, size_t i, hfc_pixel_type t, float v) {
   float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f; /* NaN -> 0 for integer types */
   switch (t) {
@@ -218,8 +208,9 @@ int hfc_image_convert_channels(const hfc_image *src, int channels, hfc_image **o
       size_t si = (size_t)x * (size_t)sc, di = (size_t)x * (size_t)dc;
       if (need_luma) {
         if (t != HFC_PIXEL_U8) {
-          float v = LUMA_R * load(s, si, t) + LUMA_G * load(s, si + 1, t) +
-                    LUMA_B * load(s, si + 2, t);
+          float v = LUMA_R * hfc_image_sample_f32(s, si, t) +
+                    LUMA_G * hfc_image_sample_f32(s, si + 1, t) +
+                    LUMA_B * hfc_image_sample_f32(s, si + 2, t);
           store(d, di, t, v);
         }
       } else if (dc <= 2) { /* gray from gray */

@@ -210,12 +210,31 @@ static void test_cli_parse(void **state) {
   HFC_ASSERT_FAILS_WITH(parse(4, many, &argi), "at most 2");
 }
 
+static void test_image_sample(void **state) {
+  (void)state;
+  const uint8_t u8[3] = {0, 128, 255};
+  const uint16_t u16[2] = {1, 65535};
+  const uint16_t f16[3] = {0x3c00, 0x3800, 0x7c00}; /* 1.0, 0.5, +inf */
+  const float f32[3] = {-2.5f, 7.0f, NAN};
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(u8, 0, HFC_PIXEL_U8), 0.0, 0.0);
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(u8, 1, HFC_PIXEL_U8), 128.0 / 255.0, 1e-7);
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(u8, 2, HFC_PIXEL_U8), 1.0, 1e-7);
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(u16, 0, HFC_PIXEL_U16), 1.0 / 65535.0, 1e-12);
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(u16, 1, HFC_PIXEL_U16), 1.0, 1e-7);
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(f16, 0, HFC_PIXEL_F16), 1.0, 0.0);
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(f16, 1, HFC_PIXEL_F16), 0.5, 0.0);
+  assert_true(isinf(hfc_image_sample_f32(f16, 2, HFC_PIXEL_F16)));
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(f32, 0, HFC_PIXEL_F32), -2.5, 0.0); /* data keeps its range */
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(f32, 1, HFC_PIXEL_F32), 7.0, 0.0);
+  assert_true(isnan(hfc_image_sample_f32(f32, 2, HFC_PIXEL_F32)));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_error_propagation), cmocka_unit_test(test_alloc_overflow),
       cmocka_unit_test(test_path_templates),    cmocka_unit_test(test_atomic_files),
       cmocka_unit_test(test_image_convert),     cmocka_unit_test(test_half_float),
-      cmocka_unit_test(test_cli_parse),
+      cmocka_unit_test(test_cli_parse),         cmocka_unit_test(test_image_sample),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
