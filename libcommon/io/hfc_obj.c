@@ -459,11 +459,7 @@ int hfc_obj_parse(const void *buf, size_t n, const char *label, hfc_mesh **out) 
   if (rc == HFC_OK) rc = parse(&P, buf, n);
   hfc__c_locale_end(&loc);
   if (rc == HFC_OK) rc = build(&P, out);
-  if (rc == HFC_ENOMEM) { /* the allocator's message does not name the file */
-    char why[256];
-    snprintf(why, sizeof why, "%s", hfc_error_message());
-    rc = hfc_error_set(HFC_ENOMEM, "%s: %s", label, why[0] ? why : "out of memory");
-  }
+  rc = hfc__enomem_name_file(rc, label);
   parser_free(&P);
   return rc;
 }

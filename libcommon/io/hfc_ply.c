@@ -756,11 +756,7 @@ int hfc_ply_parse(const void *buf, size_t n, const char *label, hfc_mesh **out) 
   if (rc == HFC_OK) rc = parse(&P);
   hfc__c_locale_end(&loc);
   if (rc == HFC_OK && !P.m->positions && !HFC_NEW_ARRAY(P.m->positions, 0)) rc = HFC_ENOMEM;
-  if (rc == HFC_ENOMEM) { /* the allocator's message does not name the file */
-    char why[256];
-    snprintf(why, sizeof why, "%s", hfc_error_message());
-    rc = hfc_error_set(HFC_ENOMEM, "%s: %s", label, why[0] ? why : "out of memory");
-  }
+  rc = hfc__enomem_name_file(rc, label);
   for (size_t i = 0; i < P.n_elems; i++) free(P.elems[i].props);
   free(P.elems);
   free(P.fv);

@@ -1,9 +1,17 @@
 #include "io/hfc_textscan.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "core/hfc_error.h"
+
+int hfc__enomem_name_file(int rc, const char *label) {
+  if (rc != HFC_ENOMEM) return rc;
+  char why[256];
+  snprintf(why, sizeof why, "%s", hfc_error_message());
+  return hfc_error_set(HFC_ENOMEM, "%s: %s", label, why[0] ? why : "out of memory");
+}
 
 int hfc__c_locale_begin(hfc__c_locale *s) {
   s->c = newlocale(LC_ALL_MASK, "C", (locale_t)0);

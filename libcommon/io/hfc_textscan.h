@@ -1,6 +1,6 @@
 /* Private helpers shared by the text-format readers and writers (PLY, OBJ): a C-locale scope
- * for printf/strtod, and locale-independent number parsing from a buffer that need not be
- * NUL-terminated. Not a public header: symbols are hfc__. */
+ * for printf/strtod, locale-independent number parsing from a buffer that need not be
+ * NUL-terminated, and naming the file in out-of-memory messages. Not a public header: symbols are hfc__. */
 #ifndef HFC_TEXTSCAN_H
 #define HFC_TEXTSCAN_H
 
@@ -15,6 +15,11 @@ typedef struct hfc__c_locale {
 } hfc__c_locale;
 int hfc__c_locale_begin(hfc__c_locale *s);
 void hfc__c_locale_end(hfc__c_locale *s);
+
+/* The checked allocator's message does not name the file: when rc is HFC_ENOMEM, re-records
+ * it as "<label>: <allocator message>" ("<label>: out of memory" when there is none). Returns
+ * rc unchanged either way. */
+int hfc__enomem_name_file(int rc, const char *label);
 
 /* Parses exactly the len bytes at p as a decimal (or strtod-style) number. Returns 0, or -1
  * when the text is not one whole number. "nan" and "inf" parse (callers reject non-finite
