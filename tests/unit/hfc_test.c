@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "core/hfc_error.h"
+#include "core/hfc_file.h"
 #include "core/hfc_path.h"
 
 void hfc__assert_near(double a, double b, double tol, const char *sa, const char *sb,
@@ -60,6 +61,16 @@ const char *hfc_test_data_dir(void) {
   return (d && *d) ? d : NULL;
 }
 
+const char *hfc_test_data_path(const char *rel) {
+  const char *dir = hfc_test_data_dir();
+  if (!dir) skip();
+  static char slots[8][4096];
+  static int next;
+  char *p = slots[next++ & 7];
+  snprintf(p, 4096, "%s/%s", dir, rel);
+  return p;
+}
+
 void hfc_test_write_file(const char *path, const void *data, size_t n) {
   FILE *f = fopen(path, "wb");
   assert_non_null(f);
@@ -67,15 +78,15 @@ void hfc_test_write_file(const char *path, const void *data, size_t n) {
   fclose(f);
 }
 
-uint8_t *hfc_test_read_file(const char *path, size_t *n) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long len = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  uint8_t *buf = malloc((size_t)len + 1);
-  *n = fread(buf, 1, (size_t)len, f);
-  buf[*n] = 0;
+void hfc_test_write_sparse(const char *path, long long n) {
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(ftruncate(fileno(f), (off_t)n), 0);
   fclose(f);
+}
+
+uint8_t *hfc_test_read_file(const char *path, size_t *n) {
+  uint8_t *buf;
+  if (hfc_file_read_all(path, HFC_FILE_NO_LIMIT, &buf, n) < 0) return NULL;
   return buf;
 }

@@ -29,9 +29,14 @@ const char *hfc_test_tmpdir(void);
 const char *hfc_test_path(const char *name);
 /* The shared real-data folder ($HFC_DATA_DIR), or NULL: tests then call skip(). */
 const char *hfc_test_data_dir(void);
+/* "$HFC_DATA_DIR/rel"; skips the calling test when $HFC_DATA_DIR is not set. Static buffer
+ * cycling over 8 slots, like hfc_test_path. */
+const char *hfc_test_data_path(const char *rel);
 /* Writes n bytes to path (non-atomically: tests make corrupt files with it). */
 void hfc_test_write_file(const char *path, const void *data, size_t n);
-/* Reads a whole file; caller frees. NULL if missing. */
+/* Makes path a sparse file of n zero bytes, so size limits can be tested without writing them. */
+void hfc_test_write_sparse(const char *path, long long n);
+/* Reads a whole file; caller frees with free(). NULL if missing or unreadable. */
 uint8_t *hfc_test_read_file(const char *path, size_t *n);
 
 /* Deterministic random numbers for tests (xorshift64*). */

@@ -320,10 +320,7 @@ static void test_colmap_conversion(void **state) {
  * shim: its 13 views become an EasyMocap set and a COLMAP model, and survive both formats. */
 static void test_real_opencv_calibration(void **state) {
   (void)state;
-  const char *data = hfc_test_data_dir();
-  if (!data) skip();
-  char path[4096];
-  snprintf(path, sizeof path, "%s/opencv_chessboard_calib/left_intrinsics.yml", data);
+  const char *path = hfc_test_data_path("opencv_chessboard_calib/left_intrinsics.yml");
   size_t n;
   uint8_t *text = hfc_test_read_file(path, &n);
   if (!text) skip();

@@ -92,16 +92,10 @@ static void test_errors(void **state) {
 
   /* Sparse files: the size check needs no reading, so 17 MiB and 3 GiB cost nothing. */
   const char *huge = hfc_test_path("huge.json");
-  FILE *fp = fopen(huge, "wb");
-  assert_non_null(fp);
-  assert_int_equal(ftruncate(fileno(fp), (off_t)17 << 20), 0);
-  fclose(fp);
+  hfc_test_write_sparse(huge, 17LL << 20);
   snprintf(msg, sizeof msg, "%s: 17825792 bytes, more than the 16 MiB limit", huge);
   expect_error(huge, (size_t)16 << 20, HFC_ERANGE, msg);
-  fp = fopen(huge, "wb");
-  assert_non_null(fp);
-  assert_int_equal(ftruncate(fileno(fp), (off_t)3 << 30), 0);
-  fclose(fp);
+  hfc_test_write_sparse(huge, 3LL << 30);
   snprintf(msg, sizeof msg, "%s: 3221225472 bytes, more than the 2 GiB limit", huge);
   expect_error(huge, (size_t)2 << 30, HFC_ERANGE, msg);
   unlink(huge);

@@ -616,10 +616,7 @@ static void test_strided_write(void **state) {
 
 static void test_real_photo(void **state) {
   (void)state;
-  const char *dir = hfc_test_data_dir();
-  if (!dir) skip();
-  char path[4096];
-  snprintf(path, sizeof path, "%s/opencv_chessboard_calib/left01.jpg", dir);
+  const char *path = hfc_test_data_path("opencv_chessboard_calib/left01.jpg");
   hfc_image *img;
   HFC_ASSERT_OK(hfc_image_read(path, &img));
   assert_int_equal(img->width, 640);

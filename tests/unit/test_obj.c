@@ -215,10 +215,7 @@ static void euler(const hfc_mesh *m, long *chi, long *boundary) {
 
 static void test_makehuman(void **state) {
   (void)state;
-  const char *dir = hfc_test_data_dir();
-  if (!dir) skip();
-  char path[4096];
-  snprintf(path, sizeof path, "%s/makehuman/mesh/base.obj", dir);
+  const char *path = hfc_test_data_path("makehuman/mesh/base.obj");
   hfc_mesh *m, *body;
   HFC_ASSERT_OK(hfc_mesh_read(path, &m));
   HFC_ASSERT_OK(hfc_mesh_validate(m, path));
@@ -285,7 +282,7 @@ static void test_makehuman(void **state) {
   unlink(out);
   hfc_mesh_free(m);
 
-  snprintf(path, sizeof path, "%s/makehuman/mesh/eyes_low-poly.obj", dir);
+  path = hfc_test_data_path("makehuman/mesh/eyes_low-poly.obj");
   HFC_ASSERT_OK(hfc_obj_read(path, &m));
   assert_int_equal(m->n_vertices, 96);
   assert_int_equal(m->n_texcoords, 96);

@@ -359,10 +359,7 @@ static void test_files(void **state) {
   HFC_ASSERT_FAILS_WITH(hfc_openpose_read(hfc_test_tmpdir(), &f), "is a folder, not a file");
   /* A sparse 17 MiB file is refused from its size, before any reading. */
   const char *huge = hfc_test_path("huge_keypoints.json");
-  FILE *fp = fopen(huge, "wb");
-  assert_non_null(fp);
-  assert_int_equal(ftruncate(fileno(fp), (off_t)17 << 20), 0);
-  fclose(fp);
+  hfc_test_write_sparse(huge, 17LL << 20);
   HFC_ASSERT_FAILS_WITH(hfc_openpose_read(huge, &f), "huge_keypoints.json: 17825792 bytes, more than the 16 MiB limit");
   assert_int_equal(hfc_error_code(), HFC_ERANGE);
   const char *trunc = hfc_test_path("trunc_keypoints.json");
