@@ -12,7 +12,6 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
-#include "core/hfc_file.h"
 #include "io/hfc_textscan.h"
 
 typedef struct vec {
@@ -465,13 +464,7 @@ int hfc_obj_parse(const void *buf, size_t n, const char *label, hfc_mesh **out) 
 }
 
 int hfc_obj_read(const char *path, hfc_mesh **out) {
-  *out = NULL;
-  uint8_t *buf;
-  size_t n;
-  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, HFC_FILE_NO_LIMIT, &buf, &n));
-  int rc = hfc_obj_parse(buf, n, path, out);
-  free(buf);
-  return rc;
+  return hfc__mesh_read_file(path, hfc_obj_parse, out);
 }
 
 /* ---------------------------------------------------------------- write */

@@ -14,7 +14,6 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
-#include "core/hfc_file.h"
 #include "io/hfc_textscan.h"
 
 typedef enum ptype { T_NONE = 0, T_I8, T_U8, T_I16, T_U16, T_I32, T_U32, T_F32, T_F64 } ptype;
@@ -771,13 +770,7 @@ int hfc_ply_parse(const void *buf, size_t n, const char *label, hfc_mesh **out) 
 }
 
 int hfc_ply_read(const char *path, hfc_mesh **out) {
-  *out = NULL;
-  uint8_t *buf;
-  size_t n;
-  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, HFC_FILE_NO_LIMIT, &buf, &n));
-  int rc = hfc_ply_parse(buf, n, path, out);
-  free(buf);
-  return rc;
+  return hfc__mesh_read_file(path, hfc_ply_parse, out);
 }
 
 /* ---------------------------------------------------------------- write */

@@ -5,6 +5,17 @@
 #include <string.h>
 
 #include "core/hfc_error.h"
+#include "core/hfc_file.h"
+
+int hfc__mesh_read_file(const char *path, hfc__mesh_parse_fn parse, struct hfc_mesh **out) {
+  *out = NULL;
+  uint8_t *buf;
+  size_t n;
+  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, HFC_FILE_NO_LIMIT, &buf, &n));
+  int rc = parse(buf, n, path, out);
+  free(buf);
+  return rc;
+}
 
 int hfc__enomem_name_file(int rc, const char *label) {
   if (rc != HFC_ENOMEM) return rc;

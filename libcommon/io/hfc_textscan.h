@@ -1,6 +1,7 @@
 /* Private helpers shared by the text-format readers and writers (PLY, OBJ): a C-locale scope
  * for printf/strtod, locale-independent number parsing from a buffer that need not be
- * NUL-terminated, and naming the file in out-of-memory messages. Not a public header: symbols are hfc__. */
+ * NUL-terminated, naming the file in out-of-memory messages, and the read-then-parse step
+ * of the mesh readers. Not a public header: symbols are hfc__. */
 #ifndef HFC_TEXTSCAN_H
 #define HFC_TEXTSCAN_H
 
@@ -20,6 +21,14 @@ void hfc__c_locale_end(hfc__c_locale *s);
  * it as "<label>: <allocator message>" ("<label>: out of memory" when there is none). Returns
  * rc unchanged either way. */
 int hfc__enomem_name_file(int rc, const char *label);
+
+/* Reads the whole file at path (no size limit) and hands it to parse with path as the label:
+ * the body of hfc_ply_read and hfc_obj_read. *out as parse leaves it (caller frees with
+ * hfc_mesh_free). */
+struct hfc_mesh;
+typedef int (*hfc__mesh_parse_fn)(const void *buf, size_t n, const char *label,
+                                  struct hfc_mesh **out);
+int hfc__mesh_read_file(const char *path, hfc__mesh_parse_fn parse, struct hfc_mesh **out);
 
 /* Parses exactly the len bytes at p as a decimal (or strtod-style) number. Returns 0, or -1
  * when the text is not one whole number. "nan" and "inf" parse (callers reject non-finite
