@@ -118,19 +118,9 @@ uint16_t hfc_float_to_half(float f) {
   return (uint16_t)(sign | h);
 }
 
-static float load(const void *row, size_t i, hfc_pixel_type t) {
-  switch (t) {
-    case HFC_PIXEL_U8: return (float)((const uint8_t *)row)[i] * (1.0f / 255.0f);
-    case HFC_PIXEL_U16: return (float)((const uint16_t *)row)[i] * (1.0f / 65535.0f);
-    case HFC_PIXEL_F16: return hfc_half_to_float(((const uint16_t *)row)[i]);
-    case HFC_PIXEL_F32: return ((const float *)row)[i];
-  }
-  return 0.0f;
-}
-
 static double clamp01(float v) { return v > 0.0f ? (v < 1.0f ? v : 1.0) : 0.0; } /* NaN -> 0 */
 
-static void store(void *row, size_t i, hfc_pixel_type t, float v) {
+void hfc_image_store_f32(void *row, size_t i, hfc_pixel_type t, float v) {
   switch (t) {
     case HFC_PIXEL_U8: ((uint8_t *)row)[i] = (uint8_t)lrint(clamp01(v) * 255.0); break;
     case HFC_PIXEL_U16: ((uint16_t *)row)[i] = (uint16_t)lrint(clamp01(v) * 65535.0); break;
@@ -150,7 +140,7 @@ int hfc_image_convert(const hfc_image *src, hfc_pixel_type type, hfc_image **out
     } else if (src->type == type) {
       memcpy(d, s, n * hfc_pixel_type_size(type));
     } else {
-      for (size_t i = 0; i < n; i++) store(d, i, type, load(s, i, src->type));
+      for (size_t i = 0; i < n; i++) hfc_image_store_f32(d, i, type, hfc_image_sample_f32(s, i, src->type));
     }
   }
   return HFC_OK;

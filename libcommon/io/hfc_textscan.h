@@ -1,16 +1,13 @@
-/* Private helpers shared by the text-format readers and writers (PLY, OBJ): whole-file reads,
- * a C-locale scope for printf/strtod, and locale-independent number parsing from a buffer
- * that need not be NUL-terminated. Not a public header: symbols are hfc__. */
+/* Private helpers shared by the text-format readers and writers (PLY, OBJ): a C-locale scope
+ * for printf/strtod, locale-independent number parsing from a buffer that need not be
+ * NUL-terminated, naming the file in out-of-memory messages, and the read-then-parse step
+ * of the mesh readers. Not a public header: symbols are hfc__. */
 #ifndef HFC_TEXTSCAN_H
 #define HFC_TEXTSCAN_H
 
 #include <locale.h>
 #include <stddef.h>
 #include <stdint.h>
-
-/* Reads the whole file. *buf (caller frees with free()) holds *n bytes plus a terminating NUL.
- * Errors: "<path>: no such file" (HFC_ENOENT), "<path>: cannot read: ..." (HFC_EIO). */
-int hfc__file_read_all(const char *path, uint8_t **buf, size_t *n);
 
 /* While a scope is open, this thread formats and parses numbers in the C locale, whatever
  * setlocale the program did ("%.9g" writes '.', never ','). */
@@ -19,6 +16,19 @@ typedef struct hfc__c_locale {
 } hfc__c_locale;
 int hfc__c_locale_begin(hfc__c_locale *s);
 void hfc__c_locale_end(hfc__c_locale *s);
+
+/* The checked allocator's message does not name the file: when rc is HFC_ENOMEM, re-records
+ * it as "<label>: <allocator message>" ("<label>: out of memory" when there is none). Returns
+ * rc unchanged either way. */
+int hfc__enomem_name_file(int rc, const char *label);
+
+/* Reads the whole file at path (no size limit) and hands it to parse with path as the label:
+ * the body of hfc_ply_read and hfc_obj_read. *out as parse leaves it (caller frees with
+ * hfc_mesh_free). */
+struct hfc_mesh;
+typedef int (*hfc__mesh_parse_fn)(const void *buf, size_t n, const char *label,
+                                  struct hfc_mesh **out);
+int hfc__mesh_read_file(const char *path, hfc__mesh_parse_fn parse, struct hfc_mesh **out);
 
 /* Parses exactly the len bytes at p as a decimal (or strtod-style) number. Returns 0, or -1
  * when the text is not one whole number. "nan" and "inf" parse (callers reject non-finite
