@@ -31,7 +31,7 @@
  *      down-weighted, because its chroma is blurred and rings across 16-px blocks.
  *      Where alpha is locally planar (3x3 plane-fit residual within the noise) the plane's
  *      value replaces it, so motion-blur ramps lose most of their noise and sharp edges keep
- *      theirs. Values within max(clip, 2.5 noise std) of 0 or 1 snap to 0 or 1; core is 1 and
+ *      theirs. Values within max(clip, 3 noise std) of 0 or 1 snap to 0 or 1; core is 1 and
  *      the screen's interior (3 px inside the screen regions) is 0.
  *   6. Mask = alpha >= 0.5; open/close; keep the N largest 8-connected components >= min_area;
  *      fill holes (4-connected, not touching the border) unless a quarter of them is screen
@@ -58,13 +58,14 @@
 #define LUT_N 128          /* chromaticity table cells per axis */
 #define N_ARCS 16          /* border arcs sampled for the screen's chromaticities */
 #define N_DIRS 16          /* directions searched for foreground candidates */
-#define MU2 0.09f          /* squared weight of the brightness prior in unmixing */
+#define MU2 0.05f          /* squared weight of the brightness prior in unmixing */
 #define REGION_CHROMA 0.015f /* chromaticity offset an enclosed screen region may have */
 #define SHADE_MIN 0.8f     /* a pixel this close to a shade of B is not core... */
 #define SHADE_MAX 1.25f
+#define NOISE_CLIP 3.0f    /* alpha within this many noise std of 0 or 1 snaps */
 #define JPEG_SHARPNESS 0.15f /* chroma/luma high-frequency ratio below which chroma is subsampled */
-#define JPEG_CHROMA_W 0.03f /* weight of chroma against luma when unmixing subsampled input */
-#define JPEG_CLIP 0.12f    /* clip black/white floor for subsampled input (ringing) */
+#define JPEG_CHROMA_W 0.01f /* weight of chroma against luma when unmixing subsampled input */
+#define JPEG_CLIP 0.2f     /* clip black/white floor for subsampled input (ringing) */
 #define JPEG_SIGMA 0.006f  /* noise floor for subsampled input */
 #define SHARPEN_SLOPE 0.28f /* JPEG: alpha slopes (1/px) from here to 0.8 are steepened */
 
@@ -164,7 +165,7 @@ static int to_rgb(const hfc_image *img, const char *label, float **out) {
   float *rgb = hfc_malloc_array((size_t)w * (size_t)h, 3 * sizeof(float));
   if (!rgb) return HFC_ENOMEM;
   float lut8[256];
-  for (int i = 0; i < 256; i++) lut8[i] = (float)i / 255.0f;
+  for (int i = 0; i < 256; i++) lut8[i] = (float)i * (1.0f / 255.0f); /* as hfc_image_convert */
   hfc_pixel_type t = img->type;
 #pragma omp parallel for schedule(static)
   for (int32_t y = 0; y < h; y++) {
@@ -1021,7 +1022,8 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
     for (size_t i = 0; i < n; i++) {
       if (deep[i] || core[i] || (gbg && gbg[i])) continue;
       float a = alpha[i], s = asig[i];
-      float t0 = 2.5f * s > cb ? 2.5f * s : cb, t1 = 2.5f * s > cw ? 2.5f * s : cw;
+      float t0 = NOISE_CLIP * s > cb ? NOISE_CLIP * s : cb;
+      float t1 = NOISE_CLIP * s > cw ? NOISE_CLIP * s : cw;
       alpha[i] = a < t0 ? 0.0f : (a > 1 - t1 ? 1.0f : a);
     }
   }

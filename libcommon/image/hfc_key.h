@@ -31,8 +31,8 @@ typedef struct hfc_key_opts {
                              (separates dark green clothing from shadowed screen); 0.33 */
   double shadow_min;      /* darkest screen, as a fraction of the clean plate, that an enclosed
                              region or a core pixel may be and still count as screen; 0.62 */
-  double clip_black;      /* alpha below max(clip_black, 2.5 noise std) becomes 0; 0.03 */
-  double clip_white;      /* alpha above 1 - max(clip_white, 2.5 noise std) becomes 1; 0.03 */
+  double clip_black;      /* alpha below max(clip_black, 3 noise std) becomes 0; 0.03 */
+  double clip_white;      /* alpha above 1 - max(clip_white, 3 noise std) becomes 1; 0.03 */
   int morph_radius;       /* open then close the mask with a disc of this radius; 0 = off */
   int components;         /* keep the N largest connected components; 0 = all; default 1 */
   int64_t min_area;       /* drop components smaller than this (pixels); default 64 */
