@@ -21,12 +21,13 @@ for i in 0000 0001; do
         awk '/Mean error/ { print $4 }')
   assert_near "${err:-1}" 0 0.01 "(mask vs GT alpha mean error, frame $i)"
   # The distance transform's minimum is 0 (contour pixels) and it is finite.
-  min=$(oiiotool --printstats "$S/dt/frame_$i.exr" | awk '/Stats Min/ { print $3 }')
+  min=$(oiiotool --stats "$S/dt/frame_$i.exr" | awk '/Stats Min/ { print $3 }')
   assert_near "${min:-9}" 0 1e-6 "(DT minimum, frame $i)"
 done
 assert_file "$S/contact.png"
 size=$(oiiotool --info "$S/contact.png" | grep -Eo '[0-9]+ x +[0-9]+' | tr -d ' ')
-if [ "$size" = "512x768" ]; then pass; else fail "contact sheet size $size, want 512x768"; fi
+# 2 columns x 3 rows of 256 px tiles with 4 px margins.
+if [ "$size" = "524x784" ]; then pass; else fail "contact sheet size $size, want 524x784"; fi
 
 # Up to date: nothing left to do.
 expect_ok "${MK[@]}" -q demo-files
