@@ -1,19 +1,17 @@
 /* Green-screen keying: soft alpha, a cleaned binary mask and spill suppression.
  *
  * The method (details in docs/parts/keying.md and at the top of hfc_key.c):
- *   1. key colour K: given, or the per-channel median of the screen-like pixels on the frame
- *      border;
- *   2. clean plate B(x): the screen as it is at every pixel, shadows and uneven light
- *      included. Screen-like pixels (close to K in chromaticity, any brightness within reason)
- *      are split into regions at sharp edges; regions touching the frame border, and enclosed
- *      regions whose colour matches the screen extrapolated from the border ones, are the
- *      screen. B is their smooth (push-pull) interpolation, extrapolated under the actor;
- *   3. local foreground colour F(x): push-pull interpolation of the "core" pixels (far from the
- *      screen, not on a colour ramp toward it, not matching the screen);
- *   4. alpha = (I - B).(F - B) / |F - B|^2, denoised where it is locally planar, with
- *      noise-adaptive clipping to 0 and 1;
+ *   1. key colour K: given, or the per-channel median of the screen-like border pixels;
+ *   2. the screen: pixels whose chromaticity lies in the screen's range read off the frame
+ *      border (shadows and uneven light keep chromaticity), split into regions at sharp edges;
+ *      regions touching the border, and enclosed ones that are a shade of the screen predicted
+ *      from them, are screen. The clean plate B (the screen behind the actor, shadows
+ *      included) is their push-pull interpolation;
+ *   3. core: certain foreground (not screen, not a shade of B, not on a mixing ramp toward B);
+ *   4. alpha elsewhere: unmixing I = alpha F + (1 - alpha) B against nearby core colours with
+ *      a shading-tolerant model, denoised where locally planar, snapped near 0 and 1;
  *   5. mask cleanup: optional open/close, the N largest connected components above a minimum
- *      area, holes filled unless they are the screen; alpha made consistent with the mask.
+ *      area, holes filled unless they are screen; alpha made consistent with the mask.
  * The binary mask is exactly alpha >= 0.5 of the returned alpha. */
 #ifndef HFC_KEY_H
 #define HFC_KEY_H
@@ -25,12 +23,12 @@
 typedef struct hfc_key_opts {
   int has_key;            /* 1: key_rgb is the screen colour; 0: estimate from the border */
   float key_rgb[3];       /* 0..1 */
-  double tolerance;       /* chromaticity distance (relative to brightness) that still counts
-                             as screen-like for the clean plate; default 0.30 */
+  double tolerance;       /* (r, g) chromaticity distance from the border's screen colours that
+                             still counts as screen (plus 3 noise std); default 0.03 */
   double edge_contrast;   /* log-brightness step across 3 px that splits screen regions
                              (separates dark green clothing from shadowed screen); 0.33 */
-  double shadow_min;      /* darkest screen, as a fraction of the clean plate, that an enclosed
-                             region or a core pixel may be and still count as screen; 0.62 */
+  double shadow_min;      /* darkest an enclosed region may be, as a fraction of the screen
+                             predicted there, and still count as screen; default 0.62 */
   double clip_black;      /* alpha below max(clip_black, 3 noise std) becomes 0; 0.03 */
   double clip_white;      /* alpha above 1 - max(clip_white, 3 noise std) becomes 1; 0.03 */
   int morph_radius;       /* open then close the mask with a disc of this radius; 0 = off */

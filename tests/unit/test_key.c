@@ -150,7 +150,7 @@ static void test_acceptance(void **state) {
     metrics m = measure(fr.alpha, r.alpha);
     int ok = m.iou >= kc->min_iou && m.band_mae <= kc->max_mae;
     print_message("key case %-32s %4dpx outfit %d blur %4.1f noise %.3f spill %.2f%s: "
-                  "IoU %.4f (>= %.2f)  band MAE %.4f (<= %.2f, %ld px)%s\n",
+                  "IoU %.4f (>= %.3f)  band MAE %.4f (<= %.3f, %ld px)%s\n",
                   kc->name, (int)kc->size, fr.outfit, fr.motion_blur, fr.noise_sigma, fr.spill,
                   kc->jpeg ? " jpeg85" : "", m.iou, kc->min_iou, m.band_mae, kc->max_mae,
                   m.band_px, ok ? "" : "  FAIL");
@@ -397,7 +397,9 @@ static void test_despill(void **state) {
   print_message("despill: %ld of %ld foreground pixels changed, mean green reduction %.3f\n",
                 changed, fg, reduced / (double)changed);
   assert_true(reduced / (double)changed > 0.01);
-  HFC_ASSERT_FAILS_WITH(hfc_key_despill(img, r.alpha, r.key_rgb, 1.5, &d), "balance");
+  hfc_image *d_bad = NULL;
+  HFC_ASSERT_FAILS_WITH(hfc_key_despill(img, r.alpha, r.key_rgb, 1.5, &d_bad), "balance");
+  assert_null(d_bad);
   hfc_image_free(d);
   hfc_image_free(src);
   hfc_key_result_free(&r);
@@ -467,10 +469,11 @@ static void test_generator_composite(void **state) {
   assert_true(partial > 500);
   assert_true(fgp > 5000);
   HFC_ASSERT_NEAR(fr.motion_blur, 6.0, 1e-12);
+  hfc_greenscreen_frame_free(&fr);
   hfc_greenscreen_opts bad = go;
   bad.width = 10;
   HFC_ASSERT_FAILS_WITH(hfc_greenscreen_render(&bad, &fr), "size 10x256");
-  hfc_greenscreen_frame_free(&fr);
+  assert_null(fr.image);
 }
 
 static void test_errors(void **state) {
