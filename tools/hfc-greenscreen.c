@@ -9,7 +9,6 @@
 #include "core/hfc_error.h"
 #include "core/hfc_image.h"
 #include "core/hfc_path.h"
-#include "core/hfc_progress.h"
 #include "image/hfc_greenscreen.h"
 #include "io/hfc_image_io.h"
 
@@ -88,6 +87,8 @@ out:
   return rc;
 }
 
+static int render_batch_item(void *ctx, int i) { return render_one(i, ctx); }
+
 int main(int argc, char **argv) {
   int argi, rc = hfc_cli_parse(&TOOL, argc, argv, &argi);
   if (rc) return hfc_cli_exit(&TOOL, rc);
@@ -104,30 +105,5 @@ int main(int argc, char **argv) {
   if (hfc_greenscreen_opts_check(&o) < 0) return hfc_cli_exit(&TOOL, HFC_EINVAL);
   if (hfc_path_mkdirs(cmd.out_dir) < 0) return hfc_cli_fail(&TOOL);
 
-  /* the first failing frame (in index order) is the one reported */
-  int first_bad = cmd.count;
-  char msg[1024] = "";
-  hfc_progress *prog = hfc_progress_create("rendering", cmd.count);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int i = 0; i < cmd.count; i++) {
-    int bad;
-#pragma omp atomic read
-    bad = first_bad;
-    if (i > bad) continue;
-    if (render_one(i, &o) < 0) {
-#pragma omp critical(hfc_gs_first_bad)
-      if (i < first_bad) {
-        snprintf(msg, sizeof msg, "%s", hfc_error_message());
-#pragma omp atomic write
-        first_bad = i;
-      }
-    }
-    hfc_progress_add(prog, 1);
-  }
-  hfc_progress_free(prog);
-  if (first_bad < cmd.count) {
-    fprintf(stderr, "%s: %s\n", TOOL.name, msg);
-    return 1;
-  }
-  return 0;
+  return hfc_cli_run_batch(&TOOL, "rendering", cmd.count, render_batch_item, &o);
 }

@@ -13,7 +13,6 @@
 #include "core/hfc_image.h"
 #include "core/hfc_log.h"
 #include "core/hfc_path.h"
-#include "core/hfc_progress.h"
 #include "image/hfc_key.h"
 #include "io/hfc_image_io.h"
 
@@ -186,7 +185,22 @@ out:
   return rc;
 }
 
-#define MSG_CAP 1024
+
+struct batch {
+  char **in;
+  const hfc_image *garbage;
+  const hfc_key_opts *ko;
+};
+
+static int key_batch_item(void *ctx, int f) {
+  const struct batch *b = ctx;
+  char mp[4096], ap[4096], dp[4096];
+  HFC_FORWARD_IF_ERROR(out_name(mp, sizeof mp, cmd.out_dir, b->in[f]));
+  if (cmd.alpha_dir) HFC_FORWARD_IF_ERROR(out_name(ap, sizeof ap, cmd.alpha_dir, b->in[f]));
+  if (cmd.despill_dir) HFC_FORWARD_IF_ERROR(out_name(dp, sizeof dp, cmd.despill_dir, b->in[f]));
+  return key_one(b->in[f], b->garbage, cmd.garbage, b->ko, mp, cmd.alpha_dir ? ap : NULL,
+                 cmd.despill_dir ? dp : NULL);
+}
 
 int main(int argc, char **argv) {
   int argi, rc = hfc_cli_parse(&TOOL, argc, argv, &argi);
@@ -264,41 +278,10 @@ int main(int argc, char **argv) {
       }
     }
 
-  /* Files run in parallel; the first failing file in argument order is the one reported.
-   * Once a file failed, files after it are not started (earlier ones still finish, so the
-   * report does not depend on scheduling). */
-  int first_bad = n_in;
-  char first_msg[MSG_CAP] = "";
-  hfc_progress *prog = hfc_progress_create("keying", n_in);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int f = 0; f < n_in; f++) {
-    int bad;
-#pragma omp atomic read
-    bad = first_bad;
-    if (f > bad) continue;
-    char mp[4096], ap[4096], dp[4096];
-    int frc = out_name(mp, sizeof mp, cmd.out_dir, in[f]);
-    if (!frc && cmd.alpha_dir) frc = out_name(ap, sizeof ap, cmd.alpha_dir, in[f]);
-    if (!frc && cmd.despill_dir) frc = out_name(dp, sizeof dp, cmd.despill_dir, in[f]);
-    if (!frc)
-      frc = key_one(in[f], garbage, cmd.garbage, &ko, mp, cmd.alpha_dir ? ap : NULL,
-                    cmd.despill_dir ? dp : NULL);
-    if (frc < 0) {
-#pragma omp critical(hfc_key_first_bad)
-      if (f < first_bad) {
-        snprintf(first_msg, sizeof first_msg, "%s", hfc_error_message());
-#pragma omp atomic write
-        first_bad = f;
-      }
-    }
-    hfc_progress_add(prog, 1);
-  }
-  hfc_progress_free(prog);
+  struct batch b = {in, garbage, &ko};
+  rc = hfc_cli_run_batch(&TOOL, "keying", n_in, key_batch_item, &b);
   hfc_image_free(garbage);
-  if (first_bad < n_in) {
-    fprintf(stderr, "%s: %s\n", TOOL.name, first_msg);
-    return 1;
-  }
+  if (rc) return rc;
   hfc_debug("keyed %d frames into %s", n_in, cmd.out_dir);
   return 0;
 }

@@ -188,33 +188,30 @@ int hfc_cli_fail(const hfc_tool *t) {
   return 1;
 }
 
-enum { BATCH_MSG_CAP = 1024 };
-
 int hfc_cli_run_batch(const hfc_tool *t, const char *what, int n, int (*fn)(void *ctx, int i),
                       void *ctx) {
   if (n <= 0) return 0;
-  int *status = hfc_calloc_array((size_t)n, sizeof *status);
-  char(*msgs)[BATCH_MSG_CAP] = hfc_calloc_array((size_t)n, sizeof *msgs);
-  if (!status || !msgs) {
-    free(status);
-    free(msgs);
-    return hfc_cli_fail(t);
-  }
+  int first_bad = n;
+  char msg[1024] = "";
   hfc_progress *pg = hfc_progress_create(what, n);
 #pragma omp parallel for schedule(dynamic, 1) if (n > 1)
   for (int i = 0; i < n; i++) {
-    status[i] = fn(ctx, i);
-    if (status[i] < 0) snprintf(msgs[i], BATCH_MSG_CAP, "%s", hfc_error_message());
+    int bad;
+#pragma omp atomic read
+    bad = first_bad;
+    if (i > bad) continue;
+    if (fn(ctx, i) < 0) {
+#pragma omp critical(hfc_cli_batch_first_bad)
+      if (i < first_bad) {
+        snprintf(msg, sizeof msg, "%s", hfc_error_message());
+#pragma omp atomic write
+        first_bad = i;
+      }
+    }
     hfc_progress_add(pg, 1);
   }
   hfc_progress_free(pg);
-  int failed = 0;
-  for (int i = 0; i < n; i++) {
-    if (status[i] >= 0) continue;
-    fprintf(stderr, "%s: %s\n", t->name, *msgs[i] ? msgs[i] : "failed (no message recorded: a bug)");
-    failed++;
-  }
-  free(status);
-  free(msgs);
-  return failed ? 1 : 0;
+  if (first_bad == n) return 0;
+  fprintf(stderr, "%s: %s\n", t->name, *msg ? msg : "failed (no message recorded: a bug)");
+  return 1;
 }

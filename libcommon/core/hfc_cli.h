@@ -59,9 +59,10 @@ int hfc_cli_fail(const hfc_tool *tool);
 /* Runs fn(ctx, i) for every i in [0, n): in parallel over items (OpenMP, dynamic schedule; a
  * single item runs alone and keeps the threads for its own loops), with a progress bar labelled
  * `what` (shown only on a terminal, after a second). fn returns a status and records its message
- * as usual; every failure is printed as "<tool>: <message>" in item order once all items ran, so
- * stderr does not depend on scheduling. The other items still run: in a batch of frames one bad
- * frame does not cost the rest. Returns the exit code: 0 when all succeeded, else 1. */
+ * as usual. The first failure in item order is printed as "<tool>: <message>", and items after
+ * it are not started, so one bad input (or an unwritable folder) gives one line, not one per
+ * item; items before it still finish, which makes the reported item independent of scheduling.
+ * Outputs of items that succeeded are complete files. Returns the exit code: 0 or 1. */
 int hfc_cli_run_batch(const hfc_tool *tool, const char *what, int n,
                       int (*fn)(void *ctx, int i), void *ctx);
 

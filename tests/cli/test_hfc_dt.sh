@@ -151,12 +151,13 @@ expect_exit1 1 "^hfc-dt: .*trunc.png: " "$DT" "$T/trunc.png" -o "$T/bad-out.exr"
 assert_no_file "$T/bad-out.exr"
 assert_no_temp "$T"
 
-# Batch with one bad file: the others are written, one line names the bad one.
+# Batch with one bad file: one line names it, it gets no output, the files before it are
+# written; files after it may or may not have been started (they are complete if present).
 mkdir -p "$T/mixed"
 expect_exit1 1 "^hfc-dt: .*garbage.png: " "$DT" -O "$T/mixed" "$T/box.png" "$T/garbage.png" "$T/empty.png"
 assert_file "$T/mixed/box.exr"
-assert_file "$T/mixed/empty.exr"
 assert_no_file "$T/mixed/garbage.exr"
+assert_no_temp "$T/mixed"
 
 # Bad outputs: a missing folder, and a folder we may not write (as nobody, since root may).
 expect_exit1 1 "^hfc-dt: .*nodir/out.exr: " "$DT" "$T/box.png" -o "$T/nodir/out.exr"

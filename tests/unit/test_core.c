@@ -270,13 +270,25 @@ static void batch_body(void) {
 
 static void test_cli_batch(void **state) {
   (void)state;
-  hfc_threads_set(2);
+  hfc_threads_set(1);
   char *err = capture_stderr(batch_body);
   assert_int_equal(batch_rc, 1);
-  for (int i = 0; i < 6; i++) assert_int_equal(batch_ran[i], 1); /* failures do not stop it */
-  assert_string_equal(err, "hfc-test: item1.png: not a PNG file\n"
-                           "hfc-test: item3.png: not a PNG file\n");
+  /* One thread: the first failure (item 1) stops the batch; item 3 never runs. */
+  const int want[6] = {1, 1, 0, 0, 0, 0};
+  for (int i = 0; i < 6; i++) assert_int_equal(batch_ran[i], want[i]);
+  assert_string_equal(err, "hfc-test: item1.png: not a PNG file\n");
   free(err);
+  /* Two threads: whatever the schedule, the reported failure is the first in item order. */
+  hfc_threads_set(2);
+  for (int k = 0; k < 20; k++) {
+    memset(batch_ran, 0, sizeof batch_ran);
+    err = capture_stderr(batch_body);
+    assert_int_equal(batch_rc, 1);
+    assert_int_equal(batch_ran[0], 1);
+    assert_int_equal(batch_ran[1], 1);
+    assert_string_equal(err, "hfc-test: item1.png: not a PNG file\n");
+    free(err);
+  }
 }
 
 static void test_image_sample(void **state) {
