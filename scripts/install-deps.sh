@@ -16,6 +16,7 @@ colmap               | structure-from-motion and model_converter (calibration, c
 libopencv-dev        | image processing: distance transforms, morphology, YAML FileStorage, calibration
 libopencv-contrib-dev| ChArUco boards (aruco) for calibration
 libopenimageio-dev   | reading and writing PNG, JPEG, TIFF and EXR
+libpng-dev           | silent, whole-file-checked PNG decoding (OpenImageIO's reader prints to stderr)
 openimageio-tools    | oiiotool: the benchmark baseline and CLI test inspection
 libceres-dev         | bundle adjustment, lighting and template fits (planned stages)
 libpcl-dev           | point-cloud filtering and Poisson surface reconstruction (planned stages)
@@ -31,6 +32,7 @@ clang                | libFuzzer builds of the parsers
 libfuzzer-14-dev     | libFuzzer runtime
 libclang-rt-14-dev   | sanitizer runtimes for clang
 jq                   | JSON checks in the CLI tests
+locales              | localedef, for the test that text formats ignore a comma-decimal locale
 libopenmpi-dev       | data-parallel training over MPI (planned)
 openmpi-bin          | mpirun for the MPI tests (planned)
 slurm-wlm            | the Slurm launcher test on a one-node cluster (planned)
