@@ -28,7 +28,9 @@
  *      fitted with the shading-tolerant model I - B = a F - alpha B (the prior pulls a/alpha
  *      toward 1, so a darker rim or a lighter streak of the same material costs little) and
  *      the best-fitting candidate gives alpha. JPEG input is unmixed in YCbCr with chroma
- *      down-weighted, because its chroma is blurred and rings across 16-px blocks.
+ *      down-weighted, because its chroma is blurred and rings across 16-px blocks, and the
+ *      result is refined in the uncertain band by a 3x3 guided filter with the full-resolution
+ *      luma as guide (alpha ~ a Y + b locally).
  *      Where alpha is locally planar (3x3 plane-fit residual within the noise) the plane's
  *      value replaces it, so motion-blur ramps lose most of their noise and sharp edges keep
  *      theirs. Values within max(clip, 3 noise std) of 0 or 1 snap to 0 or 1; core is 1 and
@@ -65,7 +67,11 @@
 #define NOISE_CLIP 3.0f    /* alpha within this many noise std of 0 or 1 snaps */
 #define JPEG_SHARPNESS 0.15f /* chroma/luma high-frequency ratio below which chroma is subsampled */
 #define JPEG_CHROMA_W 0.01f /* weight of chroma against luma when unmixing subsampled input */
-#define JPEG_CLIP 0.2f     /* clip black/white floor for subsampled input (ringing) */
+#define JPEG_CLIP 0.4f     /* subsampled input: alpha within this of 0 or 1 snaps (ringing) */
+#define JPEG_GF_RADIUS 1   /* guided-filter window radius of the JPEG refinement (px) */
+#define JPEG_GF_EPS 1e-4f  /* its ridge: about (0.01 luma)^2, the JPEG error of luma */
+#define JPEG_GF_BAND 1     /* the uncertain band is dilated by this (px) */
+#define JPEG_GF_SNAP 0.05f /* its output within this of 0 or 1 snaps (keeps sharpening slopes) */
 #define JPEG_SIGMA 0.006f  /* noise floor for subsampled input */
 #define SHARPEN_SLOPE 0.28f /* JPEG: alpha slopes (1/px) from here to 0.8 are steepened */
 
@@ -826,6 +832,104 @@ typedef struct crop {
 /* Steps 4 to 6 on the crop that holds every pixel outside the screen's interior (its own
  * border is screen interior). rgb is the whole frame (W x H); clean and deep are the crop's;
  * alpha (the crop's) receives the final alpha. */
+/* ---------------------------------------------------------------- guided filter */
+
+/* Mean over the (2r+1)^2 window clipped to the image (count-normalised); direct sums, as the
+ * radius is small and running sums would lose the precision var = E[I^2] - E[I]^2 needs.
+ * tmp: w*h scratch. */
+static void box_mean(const float *src, float *dst, float *tmp, int32_t w, int32_t h, int r) {
+#pragma omp parallel for schedule(static)
+  for (int32_t y = 0; y < h; y++) {
+    const float *s = src + (size_t)y * w;
+    float *t = tmp + (size_t)y * w;
+    const float inv = 1.0f / (float)(2 * r + 1);
+    for (int32_t x = r; x + r < w; x++) { /* interior: a fixed count (vectorises) */
+      float acc = 0;
+      for (int32_t k = -r; k <= r; k++) acc += s[x + k];
+      t[x] = acc * inv;
+    }
+    for (int32_t x = 0; x < w; x++) {
+      if (x >= r && x + r < w) continue;
+      int32_t x0 = x - r < 0 ? 0 : x - r, x1 = x + r >= w ? w - 1 : x + r;
+      float acc = 0;
+      for (int32_t k = x0; k <= x1; k++) acc += s[k];
+      t[x] = acc / (float)(x1 - x0 + 1);
+    }
+  }
+#pragma omp parallel for schedule(static)
+  for (int32_t y = 0; y < h; y++) {
+    int32_t y0 = y - r < 0 ? 0 : y - r, y1 = y + r >= h ? h - 1 : y + r;
+    float *d = dst + (size_t)y * w, inv = 1.0f / (float)(y1 - y0 + 1);
+    const float *t0 = tmp + (size_t)y0 * w;
+    for (int32_t x = 0; x < w; x++) d[x] = t0[x];
+    for (int32_t yy = y0 + 1; yy <= y1; yy++) {
+      const float *t = tmp + (size_t)yy * w;
+      for (int32_t x = 0; x < w; x++) d[x] += t[x];
+    }
+    for (int32_t x = 0; x < w; x++) d[x] *= inv;
+  }
+}
+
+/* He, Sun, Tang's guided filter with a grey guide: within each window alpha ~ a I + b, fitted
+ * in least squares with the ridge eps a^2; the output averages the fits of the windows
+ * covering a pixel. p is overwritten with the output only where sel[i], clamped to [0, 1]
+ * and snapped within JPEG_GF_SNAP of 0 or 1. s3, s2: 3 and 2 w*h floats of scratch. */
+static void guided_grey(const float *I, float *p, int32_t w, int32_t h, int r, float eps,
+                        const uint8_t *sel, float *s3, float *s2) {
+  const size_t n = (size_t)w * (size_t)h;
+  float *mI = s3, *mp = s3 + n, *t = s3 + 2 * n, *mIp = s2, *mII = s2 + n;
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++) {
+    mIp[i] = I[i] * p[i];
+    mII[i] = I[i] * I[i];
+  }
+  box_mean(mIp, mIp, t, w, h, r); /* in place: box_mean reads src only in its first pass */
+  box_mean(mII, mII, t, w, h, r);
+  box_mean(I, mI, t, w, h, r);
+  box_mean(p, mp, t, w, h, r);
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++) {
+    float var = mII[i] - mI[i] * mI[i], cov = mIp[i] - mI[i] * mp[i];
+    float a = cov / ((var > 0 ? var : 0) + eps);
+    mIp[i] = a;
+    mII[i] = mp[i] - a * mI[i];
+  }
+  box_mean(mIp, mI, t, w, h, r); /* mean a */
+  box_mean(mII, mp, t, w, h, r); /* mean b */
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++)
+    if (sel[i]) {
+      float q = mI[i] * I[i] + mp[i];
+      p[i] = q < JPEG_GF_SNAP ? 0.0f : (q > 1 - JPEG_GF_SNAP ? 1.0f : q);
+    }
+}
+
+/* JPEG refinement (4:2:0 input): chroma is averaged over 2x2 px and smeared by 8x8 blocks,
+ * luma is full resolution. Within a 3x3 window alpha ~ a Y + b (the local linear model of
+ * matting), so the guided filter of the unmixed alpha with Y as guide restores luma's edges
+ * and averages the JPEG error of the single-pixel estimates. Only the uncertain band (soft
+ * pixels and the 0.5 contour, dilated by 1 px) changes; the screen's interior and forced
+ * background stay 0. Y: full-resolution luma of the crop; s3, s2: 3 and 2 w*h floats, sel:
+ * w*h bytes of scratch (all borrowed). */
+static int refine_jpeg(const float *Y, const uint8_t *deep, const uint8_t *gbg, int32_t w,
+                       int32_t h, float *alpha, float *s3, float *s2, uint8_t *sel) {
+  const size_t n = (size_t)w * (size_t)h;
+#pragma omp parallel for schedule(static)
+  for (int32_t y = 0; y < h; y++)
+    for (int32_t x = 0; x < w; x++) {
+      size_t i = (size_t)y * w + x;
+      float v = alpha[i];
+      int m = v >= 0.5f;
+      sel[i] = (uint8_t)((v > 0 && v < 1) || (x + 1 < w && (alpha[i + 1] >= 0.5f) != m) ||
+                         (y + 1 < h && (alpha[i + w] >= 0.5f) != m));
+    }
+  HFC_FORWARD_IF_ERROR(hfc_cvkey_morph(sel, w, h, HFC_CVKEY_DILATE, JPEG_GF_BAND, 0));
+  for (size_t i = 0; i < n; i++)
+    if (deep[i] || (gbg && gbg[i])) sel[i] = 0;
+  guided_grey(Y, alpha, w, h, JPEG_GF_RADIUS, JPEG_GF_EPS, sel, s3, s2);
+  return HFC_OK;
+}
+
 static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr,
                     const uint8_t *clean, const uint8_t *deep, const uint8_t *gbg,
                     const pyramid *pb, const hfc_key_opts *opts, const frame_info *fi,
@@ -999,6 +1103,13 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
         alpha[i] = a;
       }
     if (fi->subsampled) {
+      /* rgb holds YCbCr here: its first channel is the guide. bhat and fhat are not read
+       * after unmixing and serve as scratch; so does asig (the JPEG clip below ignores it) */
+      float *Y = asig;
+      for (size_t i = 0; i < n; i++) Y[i] = rgb[i * 3];
+      HFC_CHECK_GOTO(rc, refine_jpeg(Y, deep, gbg, w, h, alpha, fhat, bhat, tmp), out);
+    }
+    if (fi->subsampled) {
       /* JPEG blurs a sharp outline into a 3-4 px ramp: steepen transitions narrower than
        * SHARPEN_SLOPE^-1 px around 0.5 back to about 1 px; wider ramps (motion blur) stay */
       float *sharp = fhat; /* scratch: its first channel */
@@ -1022,6 +1133,7 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
     for (size_t i = 0; i < n; i++) {
       if (deep[i] || core[i] || (gbg && gbg[i])) continue;
       float a = alpha[i], s = asig[i];
+      if (fi->subsampled) s = 0; /* JPEG: the fixed clip replaces the noise clip (see above) */
       float t0 = NOISE_CLIP * s > cb ? NOISE_CLIP * s : cb;
       float t1 = NOISE_CLIP * s > cw ? NOISE_CLIP * s : cw;
       alpha[i] = a < t0 ? 0.0f : (a > 1 - t1 ? 1.0f : a);

@@ -7,8 +7,8 @@
  *                Chebyshev distance 3 (a 7x7 square) of a seed pixel, the seeds being the
  *                pixels with 0 < alpha_gt < 1 and both pixels of every horizontally or
  *                vertically adjacent pair across which M_gt changes (the 0.5 contour).
- * Targets: IoU >= 0.99 and band MAE <= 0.02 on every case; the JPEG case is held to a looser
- * MAE bound (see the case table). Measured values are printed for the report. */
+ * Targets: IoU >= 0.99 and band MAE <= 0.02 on every case; the JPEG case meets the IoU
+ * target and is held to a looser MAE bound (see the case table). Measured values are printed for the report. */
 #include "hfc_test.h"
 
 #include <math.h>
@@ -110,10 +110,10 @@ typedef struct key_case {
 } key_case;
 
 /* Case k uses seed k + 1 (a fixed rule, not seeds picked for passing). JPEG q85 with 4:2:0
- * chroma (what hfc_image_write produces) smears chroma over 8-16 px blocks and loses 2-px hair
- * strands; per-pixel alpha there is 0.04-0.06 off in the band even with luma-weighted
- * unmixing and IoU is 0.985-0.993, so that case does NOT meet the 0.99 / 0.02 target: it is
- * held to looser bounds that guard against regressions (docs/parts/keying.md, "JPEG"). */
+ * chroma (what hfc_image_write produces) smears chroma over 8-16 px blocks; with the luma
+ * guided-filter refinement the mask meets IoU 0.99 (measured 0.9905) but the soft edge pixels
+ * stay 0.2 off on average, band MAE 0.043, so that case does NOT meet the 0.02 MAE target: its
+ * MAE bound is a regression guard just above the measured value (docs/parts/keying.md, "JPEG"). */
 static const key_case CASES[] = {
     {"plain (striped shirt, jeans)", 384, HFC_GS_OUTFIT_PLAIN, 0.010, 0, 0.30, 1, 0, 1, 0.99, 0.02},
     {"dark green shirt", 384, HFC_GS_OUTFIT_DARK_GREEN, 0.010, 0, 0.30, 1, 0, 2, 0.99, 0.02},
@@ -123,8 +123,8 @@ static const key_case CASES[] = {
     {"strong spill, shadows", 384, HFC_GS_OUTFIT_RANDOM, 0.010, 0, 0.50, 1, 0, 6, 0.99, 0.02},
     {"sensor noise 0.016", 384, HFC_GS_OUTFIT_RANDOM, 0.016, 0, 0.30, 1, 0, 7, 0.99, 0.02},
     {"everything drawn from the seed", 384, HFC_GS_OUTFIT_RANDOM, -1, -1, -1, -1, 0, 8, 0.99, 0.02},
-    /* relaxed bounds (a deviation from the 0.99 / 0.02 target, see the comment above) */
-    {"JPEG q85, 1024x1024", 1024, HFC_GS_OUTFIT_RANDOM, 0.010, 0, 0.30, 1, 85, 9, 0.98, 0.065},
+    /* relaxed MAE bound (a deviation from the 0.02 target, see the comment above) */
+    {"JPEG q85, 1024x1024", 1024, HFC_GS_OUTFIT_RANDOM, 0.010, 0, 0.30, 1, 85, 9, 0.99, 0.045},
 };
 
 static void test_acceptance(void **state) {
