@@ -62,16 +62,6 @@ __attribute__((format(printf, 3, 4))) static int fail(const obj_parser *P, int c
   return hfc_error_set(code, "%s:%zu: %s", P->label, P->line, msg);
 }
 
-static const char *show(const char *tok, size_t len, char out[48]) {
-  size_t k = len > 40 ? 40 : len;
-  for (size_t i = 0; i < k; i++) {
-    unsigned char c = (unsigned char)tok[i];
-    out[i] = (c >= 0x20 && c < 0x7f) ? (char)c : '?';
-  }
-  if (len > 40) memcpy(out + k, "...", 4);
-  else out[k] = 0;
-  return out;
-}
 
 static int is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
@@ -147,7 +137,7 @@ static int parse_numbers(obj_parser *P, const char *s, const char *e, double *v,
   while (next_word(&s, e, &w, &wl)) {
     if (k == max) return fail(P, HFC_EFORMAT, "too many numbers (at most %d)", max);
     if (hfc__parse_double(w, wl, &v[k]) < 0)
-      return fail(P, HFC_EFORMAT, "bad number '%s'", show(w, wl, tmp));
+      return fail(P, HFC_EFORMAT, "bad number '%s'", hfc__show_token(w, wl, tmp));
     k++;
   }
   *count = k;
@@ -226,7 +216,7 @@ static int resolve(obj_parser *P, const char *w, size_t wl, size_t n, const char
   int64_t i;
   char tmp[48];
   if (hfc__parse_int64(w, wl, &i) < 0)
-    return fail(P, HFC_EFORMAT, "bad %s index '%s'", what, show(w, wl, tmp));
+    return fail(P, HFC_EFORMAT, "bad %s index '%s'", what, hfc__show_token(w, wl, tmp));
   int64_t r = i > 0 ? i - 1 : (int64_t)n + i;
   if (i == 0 || r < 0 || r >= (int64_t)n)
     return fail(P, HFC_ERANGE, "%s index %lld out of range (%zu %s)", what, (long long)i, n, plural);
@@ -262,7 +252,7 @@ static int stmt_f(obj_parser *P, const char *s, const char *e) {
     size_t ln = s2 ? (size_t)(w + wl - pn) : 0;
     if (l0 == 0 || (s1 && !s2 && lt == 0) || (s2 && ln == 0) ||
         (pn && memchr(pn, '/', ln)))
-      return fail(P, HFC_EFORMAT, "bad face corner '%s'", show(w, wl, tmp));
+      return fail(P, HFC_EFORMAT, "bad face corner '%s'", hfc__show_token(w, wl, tmp));
     if (P->fv.n >= HFC_MESH_MAX_COUNT) return fail(P, HFC_EUNSUPPORTED, "too many face corners");
     uint32_t vi, ti = HFC_MESH_NONE, ni = HFC_MESH_NONE;
     HFC_FORWARD_IF_ERROR(resolve(P, w, l0, P->pos.n, "face", "vertices", &vi));

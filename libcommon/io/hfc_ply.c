@@ -99,17 +99,6 @@ __attribute__((format(printf, 4, 5))) static int fail(const ply_parser *P, int c
   return hfc_error_set(code, "%s: %s", P->label, msg);
 }
 
-/* Printable copy of a token for messages (at most 40 bytes, odd bytes as '?'). */
-static const char *show(const char *tok, size_t len, char out[48]) {
-  size_t k = len > 40 ? 40 : len;
-  for (size_t i = 0; i < k; i++) {
-    unsigned char c = (unsigned char)tok[i];
-    out[i] = (c >= 0x20 && c < 0x7f) ? (char)c : '?';
-  }
-  if (len > 40) memcpy(out + k, "...", 4);
-  else out[k] = 0;
-  return out;
-}
 
 static uint64_t sat_mul(uint64_t a, uint64_t b) {
   return (b && a > UINT64_MAX / b) ? UINT64_MAX : a * b;
@@ -151,14 +140,14 @@ static int parse_type(ply_parser *P, const char **s, const char *e, ptype *t) {
   if (!next_word(s, e, &w, &wl)) return fail(P, HFC_EFORMAT, 1, "property line lacks a type");
   *t = type_of(w, wl);
   if (*t == T_NONE)
-    return fail(P, HFC_EFORMAT, 1, "unknown property type '%s'", show(w, wl, tmp));
+    return fail(P, HFC_EFORMAT, 1, "unknown property type '%s'", hfc__show_token(w, wl, tmp));
   return HFC_OK;
 }
 
 static int copy_name(ply_parser *P, const char *w, size_t wl, char dst[NAME_MAX_LEN]) {
   char tmp[48];
   if (wl >= NAME_MAX_LEN)
-    return fail(P, HFC_EFORMAT, 1, "name '%s' is too long", show(w, wl, tmp));
+    return fail(P, HFC_EFORMAT, 1, "name '%s' is too long", hfc__show_token(w, wl, tmp));
   memcpy(dst, w, wl);
   dst[wl] = 0;
   return HFC_OK;
@@ -182,7 +171,7 @@ static int header_line(ply_parser *P, const char *s, const char *e, int *done, i
     if (word_is(w, wl, "ascii")) P->ascii = 1;
     else if (word_is(w, wl, "binary_little_endian")) P->swap = !host_le;
     else if (word_is(w, wl, "binary_big_endian")) P->swap = host_le;
-    else return fail(P, HFC_EUNSUPPORTED, 1, "unsupported PLY format '%s'", show(w, wl, tmp));
+    else return fail(P, HFC_EUNSUPPORTED, 1, "unsupported PLY format '%s'", hfc__show_token(w, wl, tmp));
     if (!next_word(&s, e, &w, &wl) || !(wl >= 1 && w[0] == '1'))
       return fail(P, HFC_EUNSUPPORTED, 1, "unsupported PLY version (expected 1.0)");
     *have_format = 1;
@@ -231,7 +220,7 @@ static int header_line(ply_parser *P, const char *s, const char *e, int *done, i
     if (!next_word(&s, e, &w, &wl)) return fail(P, HFC_EFORMAT, 1, "property line lacks a name");
     return copy_name(P, w, wl, pr->name);
   }
-  return fail(P, HFC_EFORMAT, 1, "unknown header line '%s'", show(w, wl, tmp));
+  return fail(P, HFC_EFORMAT, 1, "unknown header line '%s'", hfc__show_token(w, wl, tmp));
 }
 
 /* Assigns roles and checks that the elements we use carry what we need. */
@@ -404,13 +393,13 @@ static inline int get_value(ply_parser *P, ptype t, const elem *el, const char *
   if (!next_token(P, &tok, &len)) return truncated(P, el, rec);
   if (t == T_F32 || t == T_F64) {
     if (hfc__parse_double(tok, len, v) < 0)
-      return fail(P, HFC_EFORMAT, 1, "bad number '%s' for %s of %s %llu", show(tok, len, tmp), what,
+      return fail(P, HFC_EFORMAT, 1, "bad number '%s' for %s of %s %llu", hfc__show_token(tok, len, tmp), what,
                   el->name, (unsigned long long)rec);
     return HFC_OK;
   }
   int64_t iv;
   if (hfc__parse_int64(tok, len, &iv) < 0 || (double)iv < TMIN[t] || (double)iv > TMAX[t])
-    return fail(P, HFC_EFORMAT, 1, "bad integer '%s' for %s of %s %llu", show(tok, len, tmp), what,
+    return fail(P, HFC_EFORMAT, 1, "bad integer '%s' for %s of %s %llu", hfc__show_token(tok, len, tmp), what,
                 el->name, (unsigned long long)rec);
   *v = (double)iv;
   return HFC_OK;

@@ -129,3 +129,14 @@ int hfc__parse_int64(const char *p, size_t len, int64_t *out) {
   *out = neg ? -(int64_t)v : (int64_t)v;
   return 0;
 }
+
+const char *hfc__show_token(const char *tok, size_t len, char out[48]) {
+  size_t k = len > 40 ? 40 : len;
+  for (size_t i = 0; i < k; i++) {
+    unsigned char c = (unsigned char)tok[i];
+    out[i] = (c >= 0x20 && c < 0x7f) ? (char)c : '?';
+  }
+  if (len > 40) memcpy(out + k, "...", 4);
+  else out[k] = 0;
+  return out;
+}

@@ -38,4 +38,8 @@ int hfc__parse_double(const char *p, size_t len, double *out);
 /* Parses exactly len bytes as an optionally signed decimal integer. -1 on junk or overflow. */
 int hfc__parse_int64(const char *p, size_t len, int64_t *out);
 
+/* Printable copy of a token for messages: at most 40 bytes, bytes outside printable ASCII as
+ * '?', "..." when cut. Returns out (48 bytes). */
+const char *hfc__show_token(const char *tok, size_t len, char out[48]);
+
 #endif
