@@ -31,15 +31,22 @@ cat "${IN[@]}" >/dev/null
 t0=$(now)
 for f in "${IN[@]}"; do oiiotool --threads "$THREADS" "$f" -o "$W/oiio/$(basename "$f")"; done
 t1=$(now)
+# A second baseline without per-file start-up: one oiiotool process over the frame sequence.
+rm -rf "$W/oiio"
+mkdir -p "$W/oiio"
+oiiotool --threads "$THREADS" --frames 0-$((N - 1)) "$W/in/frame_%04d.png" -o "$W/oiio/frame_%04d.png"
+t1b=$(now)
+t1s=$(now)
 "$BIN/hfc-key" --quiet --threads "$THREADS" -O "$W/masks" "${IN[@]}"
 t2=$(now)
 "$BIN/hfc-dt" --quiet --threads "$THREADS" -O "$W/dt" "$W"/masks/*.png
 t3=$(now)
 
-awk -v n="$N" -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" -v th="$THREADS" -v size="$SIZE" 'BEGIN {
-  base = (b - a) / n * 1000; key = (c - b) / n * 1000; dt = (d - c) / n * 1000;
+awk -v n="$N" -v a="$t0" -v b="$t1" -v bb="$t1b" -v s="$t1s" -v c="$t2" -v d="$t3" -v th="$THREADS" -v size="$SIZE" 'BEGIN {
+  base = (b - a) / n * 1000; seq = (bb - b) / n * 1000; key = (c - s) / n * 1000; dt = (d - c) / n * 1000;
   printf "key_dt: %d images of %s, %d thread(s)\n", n, size, th;
-  printf "  baseline oiiotool IN -o OUT   %8.2f ms/image\n", base;
+  printf "  baseline oiiotool IN -o OUT   %8.2f ms/image  (one process per file)\n", base;
+  printf "  oiiotool --frames (1 process) %8.2f ms/image  (no start-up; key/dt ratios to it: %.2f, %.2f)\n", seq, key / seq, dt / seq;
   printf "  hfc-key -O (PNG in, mask out) %8.2f ms/image   ratio %.2f\n", key, key / base;
   printf "  hfc-dt -O (mask in, EXR out)  %8.2f ms/image   ratio %.2f\n", dt, dt / base;
   printf "  key + dt                      %8.2f ms/image   ratio %.2f (target per tool: <= 1.5)\n", key + dt, (key + dt) / base;
