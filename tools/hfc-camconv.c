@@ -30,7 +30,8 @@ static const hfc_opt OPTS[] = {
      "COLMAP files to write (default txt; alone, it implies --format colmap)", "txt|bin", 0, 0},
     {"names", 0, HFC_OPT_CHOICE, &cl.names, "RULE",
      "camera names from image names: without extension, first folder, or image_id (default "
-     "stem)", "stem|folder|id", 0, 0},
+     "stem)",
+     "stem|folder|id", 0, 0},
     {"image-ext", 0, HFC_OPT_STRING, &cl.image_ext, "EXT",
      "COLMAP image name = camera name + EXT (default .jpg)", NULL, 0, 0},
     {"camera-model", 0, HFC_OPT_CHOICE, &cl.camera_model, "MODEL",
@@ -43,7 +44,8 @@ static const hfc_opt OPTS[] = {
     {0}};
 
 static const hfc_tool TOOL = {
-    "hfc-camconv", "convert camera sets between COLMAP models and EasyMocap YAML",
+    "hfc-camconv",
+    "convert camera sets between COLMAP models and EasyMocap YAML",
     "hfc-camconv [options] IN OUT",
     "IN and OUT are folders. A COLMAP folder holds cameras, images and points3D as .bin (read\n"
     "in preference, as COLMAP does) or .txt; an EasyMocap folder holds intri.yml and extri.yml.\n"
@@ -52,11 +54,17 @@ static const hfc_tool TOOL = {
     "EasyMocap keep one camera per image (intrinsics, size, pose). COLMAP puts the centre of the\n"
     "top-left pixel at (0.5, 0.5), OpenCV at (0, 0): the principal point moves by 0.5 px.",
     "hfc-camconv sparse/0 calib/   # COLMAP model -> calib/intri.yml, calib/extri.yml",
-    OPTS, 2, 2};
+    OPTS,
+    2,
+    2};
 
 static int model_id_of_choice(int choice) {
-  static const int ids[] = {-1, HFC_CAMERA_SIMPLE_PINHOLE, HFC_CAMERA_PINHOLE,
-                            HFC_CAMERA_SIMPLE_RADIAL, HFC_CAMERA_RADIAL, HFC_CAMERA_OPENCV,
+  static const int ids[] = {-1,
+                            HFC_CAMERA_SIMPLE_PINHOLE,
+                            HFC_CAMERA_PINHOLE,
+                            HFC_CAMERA_SIMPLE_RADIAL,
+                            HFC_CAMERA_RADIAL,
+                            HFC_CAMERA_OPENCV,
                             HFC_CAMERA_FULL_OPENCV};
   return ids[choice];
 }
@@ -79,12 +87,16 @@ static int detect_input(const char *in) {
   }
   if (colmap >= 0 && !easy) return FMT_COLMAP;
   if (colmap >= 0 && easy)
-    return hfc_error_set(HFC_EINVAL, "%s: holds both a COLMAP model and intri.yml (choose with "
-                         "--input-format)", in);
+    return hfc_error_set(HFC_EINVAL,
+                         "%s: holds both a COLMAP model and intri.yml (choose with "
+                         "--input-format)",
+                         in);
   /* Neither: report an incomplete COLMAP model precisely, else both expectations. */
   if (strstr(hfc_error_message(), "incomplete")) return colmap;
-  return hfc_error_set(HFC_EFORMAT, "%s: neither a COLMAP model (cameras, images, points3D "
-                       ".txt/.bin) nor an EasyMocap folder (intri.yml, extri.yml)", in);
+  return hfc_error_set(HFC_EFORMAT,
+                       "%s: neither a COLMAP model (cameras, images, points3D "
+                       ".txt/.bin) nor an EasyMocap folder (intri.yml, extri.yml)",
+                       in);
 }
 
 static int run(const char *in, const char *out) {
@@ -104,19 +116,23 @@ static int run(const char *in, const char *out) {
   /* --output-type alone asks for COLMAP output (txt <-> bin from a COLMAP input). */
   int to = cl.format != FMT_AUTO ? cl.format
            : cl.output_type >= 0 ? FMT_COLMAP
-           : (from == FMT_COLMAP ? FMT_EASYMOCAP : FMT_COLMAP);
+                                 : (from == FMT_COLMAP ? FMT_EASYMOCAP : FMT_COLMAP);
   snprintf(label, sizeof label, "%s", in);
   o.label = label;
 
-  if (from == FMT_COLMAP) HFC_CHECK_GOTO(rc, hfc_colmap_read(in, &model), done);
-  else HFC_CHECK_GOTO(rc, hfc_camyaml_read_dir(in, &set), done);
+  if (from == FMT_COLMAP)
+    HFC_CHECK_GOTO(rc, hfc_colmap_read(in, &model), done);
+  else
+    HFC_CHECK_GOTO(rc, hfc_camyaml_read_dir(in, &set), done);
   if (from == FMT_COLMAP && to == FMT_EASYMOCAP)
     HFC_CHECK_GOTO(rc, hfc_camyaml_from_colmap(model, &o, &set), done);
   if (from == FMT_EASYMOCAP && to == FMT_COLMAP)
     HFC_CHECK_GOTO(rc, hfc_camyaml_to_colmap(set, &o, &model), done);
   /* Check before creating OUT, so that a bad input leaves no folder behind. */
-  if (to == FMT_COLMAP) HFC_CHECK_GOTO(rc, hfc_colmap_model_check(model, in), done);
-  else HFC_CHECK_GOTO(rc, hfc_camyaml_check(set, in), done);
+  if (to == FMT_COLMAP)
+    HFC_CHECK_GOTO(rc, hfc_colmap_model_check(model, in), done);
+  else
+    HFC_CHECK_GOTO(rc, hfc_camyaml_check(set, in), done);
 
   if (hfc_path_exists(out) && !is_dir(out))
     HFC_FAIL_GOTO(rc, done, HFC_EINVAL, "%s: exists and is not a folder", out);

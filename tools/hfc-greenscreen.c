@@ -41,7 +41,8 @@ static const hfc_opt OPTS[] = {
     {0}};
 
 static const hfc_tool TOOL = {
-    "hfc-greenscreen", "render synthetic green-screen frames with ground-truth alpha",
+    "hfc-greenscreen",
+    "render synthetic green-screen frames with ground-truth alpha",
     "hfc-greenscreen -O OUTDIR [options]",
     "Writes OUTDIR/frame_NNNN.png (8-bit RGB; .jpg with --jpeg-quality) and\n"
     "OUTDIR/alpha_NNNN.png (16-bit ground-truth alpha), NNNN = 0000, 0001, ...\n"
@@ -49,7 +50,10 @@ static const hfc_tool TOOL = {
     "optionally green-ish) in front of an uneven screen with a seam, a fold, a darker floor\n"
     "and soft cast shadows, with spill, motion blur of some limbs and sensor noise.\n"
     "Everything not given is drawn from the frame's seed.",
-    "hfc-greenscreen -O frames/ --count 500 --size 1024x1024 --seed 7", OPTS, 0, 0};
+    "hfc-greenscreen -O frames/ --count 500 --size 1024x1024 --seed 7",
+    OPTS,
+    0,
+    0};
 
 static int parse_size(const char *s, int32_t *w, int32_t *h) {
   int a, b, len = 0;

@@ -24,8 +24,8 @@ struct cmdline {
   double tolerance, edge_contrast, shadow_min, clip_black, clip_white, despill_balance;
 };
 
-static struct cmdline cmd = {NULL, NULL, NULL, NULL, NULL, NULL, 1, NULL, NULL,
-                             1, 64, 0, 0, 24, 0.03, 0.33, 0.62, 0.03, 0.03, 0.5};
+static struct cmdline cmd = {NULL, NULL, NULL, NULL, NULL, NULL, 1,    NULL, NULL, 1,
+                             64,   0,    0,    24,   0.03, 0.33, 0.62, 0.03, 0.03, 0.5};
 
 static const hfc_opt OPTS[] = {
     {"output", 'o', HFC_OPT_STRING, &cmd.out, "MASK", "single mode: the mask (0/255 8-bit PNG)",
@@ -48,8 +48,8 @@ static const hfc_opt OPTS[] = {
      "pixels where this image is 0 are background (same size as the frames)", NULL, 0, 0},
     {"components", 'c', HFC_OPT_INT, &cmd.components, "N",
      "keep the N largest connected components, 0 = all (default 1)", NULL, 0, 1e6},
-    {"min-area", 0, HFC_OPT_INT, &cmd.min_area, "PX", "drop smaller components (default 64)",
-     NULL, 0, 1e9},
+    {"min-area", 0, HFC_OPT_INT, &cmd.min_area, "PX", "drop smaller components (default 64)", NULL,
+     0, 1e9},
     {"morph", 'm', HFC_OPT_INT, &cmd.morph, "R",
      "open then close the mask with a disc of radius R, 0 = off (default 0)", NULL, 0, 64},
     {"no-fill-holes", 0, HFC_OPT_FLAG, &cmd.no_fill_holes, NULL,
@@ -71,14 +71,18 @@ static const hfc_opt OPTS[] = {
     {0}};
 
 static const hfc_tool TOOL = {
-    "hfc-key", "key green-screen frames into masks",
+    "hfc-key",
+    "key green-screen frames into masks",
     "hfc-key [options] IN -o MASK.png\n       hfc-key [options] -O OUTDIR IN...",
     "Inputs are colour images of any kind the library reads (8/16-bit, half, float).\n"
     "Masks are 8-bit PNGs holding 0 and 255 (255 = actor, alpha >= 0.5). All outputs are\n"
     "written atomically. In batch mode the first bad input (in argument order) stops the run\n"
     "with one error line naming it; outputs of other files finished before may remain (they\n"
     "are complete files); the bad file gets no output and no temp file is left.",
-    "hfc-key -O masks/ --alpha-dir alpha/ frames/*.png", OPTS, 1, -1};
+    "hfc-key -O masks/ --alpha-dir alpha/ frames/*.png",
+    OPTS,
+    1,
+    -1};
 
 /* Parses "R,G,B" with integers 0..255. */
 static int parse_key(const char *s, float rgb[3]) {
@@ -86,8 +90,7 @@ static int parse_key(const char *s, float rgb[3]) {
   if (sscanf(s, "%d,%d,%d%n", &v[0], &v[1], &v[2], &len) != 3 || s[len] != '\0')
     return hfc_error_set(HFC_EINVAL, "--key: \"%s\" is not R,G,B", s);
   for (int c = 0; c < 3; c++) {
-    HFC_RETURN_ERROR_IF(v[c] < 0 || v[c] > 255, HFC_EINVAL,
-                        "--key: %d is not in 0..255", v[c]);
+    HFC_RETURN_ERROR_IF(v[c] < 0 || v[c] > 255, HFC_EINVAL, "--key: %d is not in 0..255", v[c]);
     rgb[c] = (float)v[c] / 255.0f;
   }
   return HFC_OK;
@@ -155,7 +158,8 @@ static int key_one(const char *in, const hfc_image *garbage, const char *garbage
   if (despill_path) {
     HFC_CHECK_GOTO(rc, hfc_key_despill(img, res.alpha, res.key_rgb, ko->despill_balance, &d), out);
     /* integer frames give integer colour of the same depth; float stays float */
-    hfc_pixel_type t = img->type == HFC_PIXEL_U8 || img->type == HFC_PIXEL_U16 ? img->type : HFC_PIXEL_F32;
+    hfc_pixel_type t =
+        img->type == HFC_PIXEL_U8 || img->type == HFC_PIXEL_U16 ? img->type : HFC_PIXEL_F32;
     HFC_CHECK_GOTO(rc, hfc_image_convert(d, t, &d_out), out);
     HFC_CHECK_GOTO(rc, stage(despill_path, d_out, &fd), out);
   }
@@ -184,7 +188,6 @@ out:
   hfc_key_result_free(&res);
   return rc;
 }
-
 
 struct batch {
   char **in;
@@ -217,7 +220,8 @@ int main(int argc, char **argv) {
   else if (!batch && (cmd.alpha_dir || cmd.despill_dir))
     rc = hfc_error_set(HFC_EINVAL, "--alpha-dir and --despill-dir need -O OUTDIR");
   else if (batch && (cmd.alpha || cmd.despill))
-    rc = hfc_error_set(HFC_EINVAL, "--alpha and --despill are for -o; use --alpha-dir, --despill-dir");
+    rc = hfc_error_set(HFC_EINVAL,
+                       "--alpha and --despill are for -o; use --alpha-dir, --despill-dir");
   hfc_key_opts ko = hfc_key_opts_default();
   if (!rc && cmd.key) {
     rc = parse_key(cmd.key, ko.key_rgb);
@@ -260,7 +264,9 @@ int main(int argc, char **argv) {
       if (dirs[a] && dirs[b] && stat(dirs[a], &sa) == 0 && stat(dirs[b], &sb) == 0 &&
           sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino) {
         hfc_image_free(garbage);
-        return hfc_cli_exit(&TOOL, hfc_error_set(HFC_EINVAL, "%s and %s are the same folder: outputs would collide", dirs[b], dirs[a]));
+        return hfc_cli_exit(
+            &TOOL, hfc_error_set(HFC_EINVAL, "%s and %s are the same folder: outputs would collide",
+                                 dirs[b], dirs[a]));
       }
     }
   for (int a = 0; a < n_in; a++)

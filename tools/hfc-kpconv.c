@@ -104,7 +104,7 @@ int main(int argc, char **argv) {
       return hfc_cli_fail(&TOOL);
   }
   hfc_info("%d file%s, %lld people kept, %lld dropped, %lld keypoints zeroed -> %s", n_inputs,
-           n_inputs == 1 ? "" : "s", (long long)n_people, (long long)n_dropped,
-           (long long)n_zeroed, cmd.outdir);
+           n_inputs == 1 ? "" : "s", (long long)n_people, (long long)n_dropped, (long long)n_zeroed,
+           cmd.outdir);
   return 0;
 }

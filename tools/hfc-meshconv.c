@@ -18,8 +18,8 @@ static struct cmdline {
 static const hfc_opt OPTS[] = {
     {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT", "output mesh (.ply or .obj); required",
      NULL, 0, 0},
-    {"ascii", 0, HFC_OPT_FLAG, &cmd.ascii, NULL, "write PLY as ascii (default: binary little endian)",
-     NULL, 0, 0},
+    {"ascii", 0, HFC_OPT_FLAG, &cmd.ascii, NULL,
+     "write PLY as ascii (default: binary little endian)", NULL, 0, 0},
     {"group", 'g', HFC_OPT_STRING, &cmd.group, "NAME",
      "keep only the faces of this OBJ group (vertices compacted, order kept)", NULL, 0, 0},
     {"triangulate", 0, HFC_OPT_FLAG, &cmd.triangulate, NULL, "split polygons into triangle fans",

@@ -30,26 +30,29 @@ struct cmdline {
 
 static struct cmdline cmd = {0, "256x256", 0, NULL};
 
-static const hfc_opt OPTS[] = {
-    {"output", 'o', HFC_OPT_STRING, &cmd.out, "SHEET", "output image (PNG recommended); required",
-     NULL, 0, 0},
-    {"cols", 'c', HFC_OPT_INT, &cmd.cols, "N", "tiles per row (default: ceil(sqrt(inputs)))",
-     NULL, 1, 4096},
-    {"tile", 't', HFC_OPT_STRING, &cmd.tile, "WxH", "tile size in pixels (default 256x256)",
-     NULL, 0, 0},
-    {"label", 'l', HFC_OPT_FLAG, &cmd.label, NULL, "print each input's file name under its tile",
-     NULL, 0, 0},
-    {0}};
+static const hfc_opt OPTS[] = {{"output", 'o', HFC_OPT_STRING, &cmd.out, "SHEET",
+                                "output image (PNG recommended); required", NULL, 0, 0},
+                               {"cols", 'c', HFC_OPT_INT, &cmd.cols, "N",
+                                "tiles per row (default: ceil(sqrt(inputs)))", NULL, 1, 4096},
+                               {"tile", 't', HFC_OPT_STRING, &cmd.tile, "WxH",
+                                "tile size in pixels (default 256x256)", NULL, 0, 0},
+                               {"label", 'l', HFC_OPT_FLAG, &cmd.label, NULL,
+                                "print each input's file name under its tile", NULL, 0, 0},
+                               {0}};
 
 static const hfc_tool TOOL = {
-    "hfc-montage", "tile images into one RGB contact sheet", "hfc-montage [options] -o SHEET IN...",
+    "hfc-montage",
+    "tile images into one RGB contact sheet",
+    "hfc-montage [options] -o SHEET IN...",
     "Inputs may be any image the library reads (8/16-bit, half, float; 1 to 4 channels).\n"
     "Integer images show full scale as white; float colour images are clamped to 0..1;\n"
     "single-channel float images (distance transforms) are divided by their largest finite\n"
     "value, with +inf shown white and NaN black. Alpha is composited over the grey\n"
     "background. Each image is shrunk (box filter) or enlarged (nearest) to fit its tile,\n"
     "keeping its aspect ratio.",
-    "hfc-montage --cols 4 --tile 320x240 --label -o sheet.png masks/cam*/000012.png", OPTS, 1,
+    "hfc-montage --cols 4 --tile 320x240 --label -o sheet.png masks/cam*/000012.png",
+    OPTS,
+    1,
     -1};
 
 /* ---- a 5x7 font for labels: digits, letters (upper case shapes) and a little punctuation ---- */
@@ -57,22 +60,22 @@ static const hfc_tool TOOL = {
 static const char GLYPH_CHARS[] = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ._-/+=%#()[]:?";
 /* One byte per row, the top 5 bits used (bit 4 is the leftmost column). */
 static const uint8_t GLYPHS[][7] = {
-    {14, 17, 19, 21, 25, 17, 14}, {4, 12, 4, 4, 4, 4, 14},     {14, 17, 1, 2, 4, 8, 31},
-    {31, 2, 4, 2, 1, 17, 14},     {2, 6, 10, 18, 31, 2, 2},    {31, 16, 30, 1, 1, 17, 14},
-    {6, 8, 16, 30, 17, 17, 14},   {31, 1, 2, 4, 8, 8, 8},      {14, 17, 17, 14, 17, 17, 14},
+    {14, 17, 19, 21, 25, 17, 14}, {4, 12, 4, 4, 4, 4, 14},      {14, 17, 1, 2, 4, 8, 31},
+    {31, 2, 4, 2, 1, 17, 14},     {2, 6, 10, 18, 31, 2, 2},     {31, 16, 30, 1, 1, 17, 14},
+    {6, 8, 16, 30, 17, 17, 14},   {31, 1, 2, 4, 8, 8, 8},       {14, 17, 17, 14, 17, 17, 14},
     {14, 17, 17, 15, 1, 2, 12},   {14, 17, 17, 31, 17, 17, 17}, {30, 17, 17, 30, 17, 17, 30},
     {14, 17, 16, 16, 16, 17, 14}, {28, 18, 17, 17, 17, 18, 28}, {31, 16, 16, 30, 16, 16, 31},
     {31, 16, 16, 30, 16, 16, 16}, {14, 17, 16, 23, 17, 17, 15}, {17, 17, 17, 31, 17, 17, 17},
-    {14, 4, 4, 4, 4, 4, 14},      {7, 2, 2, 2, 2, 18, 12},     {17, 18, 20, 24, 20, 18, 17},
+    {14, 4, 4, 4, 4, 4, 14},      {7, 2, 2, 2, 2, 18, 12},      {17, 18, 20, 24, 20, 18, 17},
     {16, 16, 16, 16, 16, 16, 31}, {17, 27, 21, 21, 17, 17, 17}, {17, 17, 25, 21, 19, 17, 17},
     {14, 17, 17, 17, 17, 17, 14}, {30, 17, 17, 30, 16, 16, 16}, {14, 17, 17, 17, 21, 18, 13},
-    {30, 17, 17, 30, 20, 18, 17}, {15, 16, 16, 14, 1, 1, 30},  {31, 4, 4, 4, 4, 4, 4},
+    {30, 17, 17, 30, 20, 18, 17}, {15, 16, 16, 14, 1, 1, 30},   {31, 4, 4, 4, 4, 4, 4},
     {17, 17, 17, 17, 17, 17, 14}, {17, 17, 17, 17, 17, 10, 4},  {17, 17, 17, 21, 21, 21, 10},
-    {17, 17, 10, 4, 10, 17, 17},  {17, 17, 10, 4, 4, 4, 4},    {31, 1, 2, 4, 8, 16, 31},
-    {0, 0, 0, 0, 0, 12, 12},      {0, 0, 0, 0, 0, 0, 31},      {0, 0, 0, 31, 0, 0, 0},
-    {1, 1, 2, 4, 8, 16, 16},      {0, 4, 4, 31, 4, 4, 0},      {0, 0, 31, 0, 31, 0, 0},
+    {17, 17, 10, 4, 10, 17, 17},  {17, 17, 10, 4, 4, 4, 4},     {31, 1, 2, 4, 8, 16, 31},
+    {0, 0, 0, 0, 0, 12, 12},      {0, 0, 0, 0, 0, 0, 31},       {0, 0, 0, 31, 0, 0, 0},
+    {1, 1, 2, 4, 8, 16, 16},      {0, 4, 4, 31, 4, 4, 0},       {0, 0, 31, 0, 31, 0, 0},
     {24, 25, 2, 4, 8, 19, 3},     {10, 10, 31, 10, 31, 10, 10}, {2, 4, 8, 8, 8, 4, 2},
-    {8, 4, 2, 2, 2, 4, 8},        {14, 8, 8, 8, 8, 8, 14},     {14, 2, 2, 2, 2, 2, 14},
+    {8, 4, 2, 2, 2, 4, 8},        {14, 8, 8, 8, 8, 8, 14},      {14, 2, 2, 2, 2, 2, 14},
     {0, 12, 12, 0, 12, 12, 0},    {14, 17, 1, 2, 4, 0, 4}};
 
 _Static_assert(sizeof GLYPHS / sizeof GLYPHS[0] == sizeof GLYPH_CHARS - 1, "one glyph per char");
@@ -128,7 +131,7 @@ static void pixel_rgb(const hfc_image *img, int32_t x, int32_t y, float scale, f
   int c = img->channels;
   size_t i = (size_t)x * (size_t)c;
   float a = (c == 2 || c == 4) ? show(hfc_image_sample_f32(row, i + (size_t)c - 1, img->type), 1.0f)
-                                : 1.0f;
+                               : 1.0f;
   for (int k = 0; k < 3; k++) {
     float v = show(hfc_image_sample_f32(row, i + (size_t)(c >= 3 ? k : 0), img->type), scale);
     rgb[k] = a * v + (1.0f - a) * (float)BACKGROUND;
@@ -201,7 +204,7 @@ static int run(char **inputs, int n, int tw, int th) {
   HFC_NEW_ZEROED(fails, (size_t)n);
   if (!fails) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
 
-  /* Tiles are disjoint, so threads paint straight into the sheet. */
+    /* Tiles are disjoint, so threads paint straight into the sheet. */
 #pragma omp parallel for schedule(dynamic)
   for (int i = 0; i < n; i++) {
     hfc_image *img = NULL;
@@ -218,7 +221,8 @@ static int run(char **inputs, int n, int tw, int th) {
   }
   for (int i = 0; i < n; i++) /* the first bad input in argument order */
     if (fails[i].code < 0)
-      HFC_FAIL_GOTO(rc, out, fails[i].code, "%s", fails[i].message ? fails[i].message : "out of memory");
+      HFC_FAIL_GOTO(rc, out, fails[i].code, "%s",
+                    fails[i].message ? fails[i].message : "out of memory");
   HFC_CHECK_GOTO(rc, hfc_image_write(cmd.out, sheet, NULL), out);
 out:
   if (fails)

@@ -1,6 +1,7 @@
 /* Checked allocation. Every array allocation goes through these, so that a count read from a
  * hostile file ("element vertex 4000000000") becomes an error message, not an overflow.
- * All return NULL after recording HFC_ENOMEM; the caller owns the result and frees it with free(). */
+ * All return NULL after recording HFC_ENOMEM; the caller owns the result and frees it with free().
+ */
 #ifndef HFC_ALLOC_H
 #define HFC_ALLOC_H
 

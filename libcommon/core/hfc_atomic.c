@@ -14,10 +14,10 @@
 #include "core/hfc_error.h"
 
 struct hfc_atomic_file {
-  char *path;     /* destination */
-  char *tmp;      /* temp file beside it */
+  char *path; /* destination */
+  char *tmp;  /* temp file beside it */
   FILE *fp;
-  int slot;       /* index in g_pending, -1 if the table was full */
+  int slot; /* index in g_pending, -1 if the table was full */
 };
 
 /* Temp paths the signal handler must remove. Plain pointers to heap strings that stay alive
@@ -89,8 +89,8 @@ int hfc_atomic_open(const char *path, hfc_atomic_file **out) {
   if (fd < 0) {
     int e = errno;
     free_handle(f);
-    return hfc_error_set(e == ENOENT ? HFC_ENOENT : HFC_EIO, "%s: cannot create output: %s",
-                         path, strerror(e));
+    return hfc_error_set(e == ENOENT ? HFC_ENOENT : HFC_EIO, "%s: cannot create output: %s", path,
+                         strerror(e));
   }
   /* mkstemp makes 0600; outputs are ordinary data files, so honour the umask like open(2). */
   mode_t mask = umask(0);

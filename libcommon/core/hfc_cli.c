@@ -39,7 +39,8 @@ static int set_value(const hfc_opt *o, const char *arg) {
       return HFC_OK;
     case HFC_OPT_INT: {
       long v = strtol(arg, &end, 10);
-      HFC_RETURN_ERROR_IF(!*arg || *end, HFC_EINVAL, "--%s: \"%s\" is not an integer", o->name, arg);
+      HFC_RETURN_ERROR_IF(!*arg || *end, HFC_EINVAL, "--%s: \"%s\" is not an integer", o->name,
+                          arg);
       HFC_RETURN_ERROR_IF(o->min < o->max && (v < o->min || v > o->max), HFC_EINVAL,
                           "--%s: %ld is not in [%g, %g]", o->name, v, o->min, o->max);
       *(int *)o->dest = (int)v;
@@ -128,8 +129,7 @@ int hfc_cli_parse(const hfc_tool *t, int argc, char **argv, int *argi) {
         return hfc_error_set(HFC_EINVAL, "unknown option -%c (see --help)", optopt);
       return hfc_error_set(HFC_EINVAL, "unknown option %s (see --help)", argv[optind - 1]);
     }
-    if (c == ':')
-      return hfc_error_set(HFC_EINVAL, "option %s needs a value", argv[optind - 1]);
+    if (c == ':') return hfc_error_set(HFC_EINVAL, "option %s needs a value", argv[optind - 1]);
     if (c == 'h' || c == ID_HELP) {
       hfc_cli_print_help(t);
       return 1;
@@ -166,7 +166,8 @@ int hfc_cli_parse(const hfc_tool *t, int argc, char **argv, int *argi) {
   }
   HFC_FORWARD_IF_ERROR(hfc_threads_set(threads));
   int npos = argc - optind;
-  HFC_RETURN_ERROR_IF(npos < t->min_args, HFC_EINVAL, "expected %s%d argument%s, got %d (see --help)",
+  HFC_RETURN_ERROR_IF(npos < t->min_args, HFC_EINVAL,
+                      "expected %s%d argument%s, got %d (see --help)",
                       t->max_args == t->min_args ? "" : "at least ", t->min_args,
                       t->min_args == 1 ? "" : "s", npos);
   HFC_RETURN_ERROR_IF(t->max_args >= 0 && npos > t->max_args, HFC_EINVAL,

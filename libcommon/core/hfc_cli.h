@@ -23,13 +23,13 @@ typedef enum hfc_opt_kind {
 } hfc_opt_kind;
 
 typedef struct hfc_opt {
-  const char *name;      /* long name without "--"; NULL ends the table */
-  char short_name;       /* 0 for none */
+  const char *name; /* long name without "--"; NULL ends the table */
+  char short_name;  /* 0 for none */
   hfc_opt_kind kind;
-  void *dest;            /* borrowed; written by hfc_cli_parse */
-  const char *metavar;   /* "N", "FILE"... shown in --help */
-  const char *help;      /* one line; the default is appended by the tool's text */
-  const char *choices;   /* for HFC_OPT_CHOICE */
+  void *dest;          /* borrowed; written by hfc_cli_parse */
+  const char *metavar; /* "N", "FILE"... shown in --help */
+  const char *help;    /* one line; the default is appended by the tool's text */
+  const char *choices; /* for HFC_OPT_CHOICE */
   double min, max;
 } hfc_opt;
 
@@ -40,7 +40,7 @@ typedef struct hfc_tool {
   const char *description; /* paragraphs for --help, may be NULL */
   const char *example;     /* at least one runnable example */
   const hfc_opt *opts;
-  int min_args, max_args;  /* positional argument count; max_args < 0: unlimited */
+  int min_args, max_args; /* positional argument count; max_args < 0: unlimited */
 } hfc_tool;
 
 /* Parses argv. On return *argi is the index of the first positional argument (positionals are
@@ -63,8 +63,8 @@ int hfc_cli_fail(const hfc_tool *tool);
  * it are not started, so one bad input (or an unwritable folder) gives one line, not one per
  * item; items before it still finish, which makes the reported item independent of scheduling.
  * Outputs of items that succeeded are complete files. Returns the exit code: 0 or 1. */
-int hfc_cli_run_batch(const hfc_tool *tool, const char *what, int n,
-                      int (*fn)(void *ctx, int i), void *ctx);
+int hfc_cli_run_batch(const hfc_tool *tool, const char *what, int n, int (*fn)(void *ctx, int i),
+                      void *ctx);
 
 /* Prints the --help text to stdout. */
 void hfc_cli_print_help(const hfc_tool *tool);

@@ -25,16 +25,27 @@ void hfc_error_clear(void) {
 
 const char *hfc_status_str(int code) {
   switch (code) {
-    case HFC_OK: return "ok";
-    case HFC_EINVAL: return "invalid argument";
-    case HFC_ENOMEM: return "out of memory";
-    case HFC_EIO: return "I/O error";
-    case HFC_EFORMAT: return "format error";
-    case HFC_ENOENT: return "no such file";
-    case HFC_ERANGE: return "value out of range";
-    case HFC_EUNSUPPORTED: return "unsupported";
-    case HFC_EMISMATCH: return "mismatch";
-    case HFC_EINTERNAL: return "internal error";
-    default: return "unknown error";
+    case HFC_OK:
+      return "ok";
+    case HFC_EINVAL:
+      return "invalid argument";
+    case HFC_ENOMEM:
+      return "out of memory";
+    case HFC_EIO:
+      return "I/O error";
+    case HFC_EFORMAT:
+      return "format error";
+    case HFC_ENOENT:
+      return "no such file";
+    case HFC_ERANGE:
+      return "value out of range";
+    case HFC_EUNSUPPORTED:
+      return "unsupported";
+    case HFC_EMISMATCH:
+      return "mismatch";
+    case HFC_EINTERNAL:
+      return "internal error";
+    default:
+      return "unknown error";
   }
 }

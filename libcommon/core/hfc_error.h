@@ -12,15 +12,15 @@
 
 typedef enum hfc_status {
   HFC_OK = 0,
-  HFC_EINVAL = -1,      /* bad argument or option value */
-  HFC_ENOMEM = -2,      /* allocation failed or a size overflowed */
-  HFC_EIO = -3,         /* the OS failed to read, write, rename... */
-  HFC_EFORMAT = -4,     /* a file is corrupt, truncated or not the format it claims */
-  HFC_ENOENT = -5,      /* a named input does not exist */
-  HFC_ERANGE = -6,      /* a value is out of its allowed range (index, size, NaN) */
-  HFC_EUNSUPPORTED = -7,/* valid but not supported by this build or this function */
-  HFC_EMISMATCH = -8,   /* inputs that must agree (sizes, counts) do not */
-  HFC_EINTERNAL = -9    /* a bug or an exception escaped a dependency */
+  HFC_EINVAL = -1,       /* bad argument or option value */
+  HFC_ENOMEM = -2,       /* allocation failed or a size overflowed */
+  HFC_EIO = -3,          /* the OS failed to read, write, rename... */
+  HFC_EFORMAT = -4,      /* a file is corrupt, truncated or not the format it claims */
+  HFC_ENOENT = -5,       /* a named input does not exist */
+  HFC_ERANGE = -6,       /* a value is out of its allowed range (index, size, NaN) */
+  HFC_EUNSUPPORTED = -7, /* valid but not supported by this build or this function */
+  HFC_EMISMATCH = -8,    /* inputs that must agree (sizes, counts) do not */
+  HFC_EINTERNAL = -9     /* a bug or an exception escaped a dependency */
 } hfc_status;
 
 /* Records the message for the current thread (printf-style) and returns code, so that
@@ -36,14 +36,25 @@ void hfc_error_clear(void);
 /* Short constant name of a status ("format error"). Never NULL. */
 const char *hfc_status_str(int code);
 
-#define HFC_RETURN_ERROR_IF(cond, code, ...) \
-  do { if (cond) return hfc_error_set((code), __VA_ARGS__); } while (0)
-#define HFC_FORWARD_IF_ERROR(expr) \
-  do { int hfc__rc_ = (expr); if (hfc__rc_ < 0) return hfc__rc_; } while (0)
+#define HFC_RETURN_ERROR_IF(cond, code, ...)             \
+  do {                                                   \
+    if (cond) return hfc_error_set((code), __VA_ARGS__); \
+  } while (0)
+#define HFC_FORWARD_IF_ERROR(expr)     \
+  do {                                 \
+    int hfc__rc_ = (expr);             \
+    if (hfc__rc_ < 0) return hfc__rc_; \
+  } while (0)
 /* For functions with one cleanup exit: assign the status to rc and jump on failure. */
 #define HFC_CHECK_GOTO(rc, expr, label) \
-  do { (rc) = (expr); if ((rc) < 0) goto label; } while (0)
-#define HFC_FAIL_GOTO(rc, label, code, ...) \
-  do { (rc) = hfc_error_set((code), __VA_ARGS__); goto label; } while (0)
+  do {                                  \
+    (rc) = (expr);                      \
+    if ((rc) < 0) goto label;           \
+  } while (0)
+#define HFC_FAIL_GOTO(rc, label, code, ...)    \
+  do {                                         \
+    (rc) = hfc_error_set((code), __VA_ARGS__); \
+    goto label;                                \
+  } while (0)
 
 #endif

@@ -26,7 +26,8 @@ static int too_large(const char *path, size_t max_bytes, long long known_size) {
   char lim[48];
   format_limit(lim, sizeof lim, max_bytes);
   if (known_size >= 0)
-    return hfc_error_set(HFC_ERANGE, "%s: %lld bytes, more than the %s limit", path, known_size, lim);
+    return hfc_error_set(HFC_ERANGE, "%s: %lld bytes, more than the %s limit", path, known_size,
+                         lim);
   return hfc_error_set(HFC_ERANGE, "%s: more than the %s limit", path, lim);
 }
 
@@ -44,7 +45,8 @@ int hfc_file_read_all(const char *path, size_t max_bytes, uint8_t **buf, size_t 
   /* Keeps cap = max + 1 from overflowing; no allocation gets near this anyway. */
   size_t max = max_bytes < SIZE_MAX / 4 ? max_bytes : SIZE_MAX / 4;
   struct stat st;
-  if (fstat(fd, &st) != 0) HFC_FAIL_GOTO(rc, out, HFC_EIO, "%s: cannot stat: %s", path, strerror(errno));
+  if (fstat(fd, &st) != 0)
+    HFC_FAIL_GOTO(rc, out, HFC_EIO, "%s: cannot stat: %s", path, strerror(errno));
   if (S_ISDIR(st.st_mode)) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: is a folder, not a file", path);
   if (S_ISREG(st.st_mode) && (unsigned long long)st.st_size > (unsigned long long)max) {
     rc = too_large(path, max, (long long)st.st_size);
@@ -54,7 +56,8 @@ int hfc_file_read_all(const char *path, size_t max_bytes, uint8_t **buf, size_t 
    * grow while we read it, so the buffer grows until read() says end of file. */
   size_t cap = S_ISREG(st.st_mode) && st.st_size > 0 ? (size_t)st.st_size + 1 : 65536, len = 0;
   if (cap > max + 1) cap = max + 1;
-  if (!(b = hfc_malloc_array(cap, 1))) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", path);
+  if (!(b = hfc_malloc_array(cap, 1)))
+    HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", path);
   for (;;) {
     if (len + 1 >= cap) {
       if (cap > max) { /* holds max bytes: one more byte means the file is too large */

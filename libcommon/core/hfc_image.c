@@ -9,20 +9,28 @@
 
 size_t hfc_pixel_type_size(hfc_pixel_type t) {
   switch (t) {
-    case HFC_PIXEL_U8: return 1;
-    case HFC_PIXEL_U16: return 2;
-    case HFC_PIXEL_F16: return 2;
-    case HFC_PIXEL_F32: return 4;
+    case HFC_PIXEL_U8:
+      return 1;
+    case HFC_PIXEL_U16:
+      return 2;
+    case HFC_PIXEL_F16:
+      return 2;
+    case HFC_PIXEL_F32:
+      return 4;
   }
   return 0;
 }
 
 const char *hfc_pixel_type_name(hfc_pixel_type t) {
   switch (t) {
-    case HFC_PIXEL_U8: return "u8";
-    case HFC_PIXEL_U16: return "u16";
-    case HFC_PIXEL_F16: return "f16";
-    case HFC_PIXEL_F32: return "f32";
+    case HFC_PIXEL_U8:
+      return "u8";
+    case HFC_PIXEL_U16:
+      return "u16";
+    case HFC_PIXEL_F16:
+      return "f16";
+    case HFC_PIXEL_F32:
+      return "f32";
   }
   return "?";
 }
@@ -122,10 +130,18 @@ static double clamp01(float v) { return v > 0.0f ? (v < 1.0f ? v : 1.0) : 0.0; }
 
 void hfc_image_store_f32(void *row, size_t i, hfc_pixel_type t, float v) {
   switch (t) {
-    case HFC_PIXEL_U8: ((uint8_t *)row)[i] = (uint8_t)lrint(clamp01(v) * 255.0); break;
-    case HFC_PIXEL_U16: ((uint16_t *)row)[i] = (uint16_t)lrint(clamp01(v) * 65535.0); break;
-    case HFC_PIXEL_F16: ((uint16_t *)row)[i] = hfc_float_to_half(v); break;
-    case HFC_PIXEL_F32: ((float *)row)[i] = v; break;
+    case HFC_PIXEL_U8:
+      ((uint8_t *)row)[i] = (uint8_t)lrint(clamp01(v) * 255.0);
+      break;
+    case HFC_PIXEL_U16:
+      ((uint16_t *)row)[i] = (uint16_t)lrint(clamp01(v) * 65535.0);
+      break;
+    case HFC_PIXEL_F16:
+      ((uint16_t *)row)[i] = hfc_float_to_half(v);
+      break;
+    case HFC_PIXEL_F32:
+      ((float *)row)[i] = v;
+      break;
   }
 }
 
@@ -136,11 +152,13 @@ int hfc_image_convert(const hfc_image *src, hfc_pixel_type type, hfc_image **out
     const void *s = hfc_image_row(src, y);
     void *d = hfc_image_row(*out, y);
     if (src->type == HFC_PIXEL_U8 && type == HFC_PIXEL_U16) {
-      for (size_t i = 0; i < n; i++) ((uint16_t *)d)[i] = (uint16_t)(((const uint8_t *)s)[i] * 257u);
+      for (size_t i = 0; i < n; i++)
+        ((uint16_t *)d)[i] = (uint16_t)(((const uint8_t *)s)[i] * 257u);
     } else if (src->type == type) {
       memcpy(d, s, n * hfc_pixel_type_size(type));
     } else {
-      for (size_t i = 0; i < n; i++) hfc_image_store_f32(d, i, type, hfc_image_sample_f32(s, i, src->type));
+      for (size_t i = 0; i < n; i++)
+        hfc_image_store_f32(d, i, type, hfc_image_sample_f32(s, i, src->type));
     }
   }
   return HFC_OK;
@@ -149,7 +167,7 @@ int hfc_image_convert(const hfc_image *src, hfc_pixel_type type, hfc_image **out
 int hfc_image_check_same_size(const hfc_image *a, const char *la, const hfc_image *b,
                               const char *lb) {
   HFC_RETURN_ERROR_IF(a->width != b->width || a->height != b->height, HFC_EMISMATCH,
-                      "%s: size %dx%d does not match %s (%dx%d)", lb, (int)b->width,
-                      (int)b->height, la, (int)a->width, (int)a->height);
+                      "%s: size %dx%d does not match %s (%dx%d)", lb, (int)b->width, (int)b->height,
+                      la, (int)a->width, (int)a->height);
   return HFC_OK;
 }

@@ -65,10 +65,14 @@ uint16_t hfc_float_to_half(float f);
  * per-pixel loops call it once per sample. */
 static inline float hfc_image_sample_f32(const void *row, size_t i, hfc_pixel_type t) {
   switch (t) {
-    case HFC_PIXEL_U8: return (float)((const uint8_t *)row)[i] * (1.0f / 255.0f);
-    case HFC_PIXEL_U16: return (float)((const uint16_t *)row)[i] * (1.0f / 65535.0f);
-    case HFC_PIXEL_F16: return hfc_half_to_float(((const uint16_t *)row)[i]);
-    case HFC_PIXEL_F32: return ((const float *)row)[i];
+    case HFC_PIXEL_U8:
+      return (float)((const uint8_t *)row)[i] * (1.0f / 255.0f);
+    case HFC_PIXEL_U16:
+      return (float)((const uint16_t *)row)[i] * (1.0f / 65535.0f);
+    case HFC_PIXEL_F16:
+      return hfc_half_to_float(((const uint16_t *)row)[i]);
+    case HFC_PIXEL_F32:
+      return ((const float *)row)[i];
   }
   return 0.0f;
 }

@@ -6,8 +6,8 @@
 typedef enum hfc_log_level {
   HFC_LOG_ERROR = 0, /* --quiet: only the final error line of a tool */
   HFC_LOG_WARN = 1,
-  HFC_LOG_INFO = 2,  /* default */
-  HFC_LOG_DEBUG = 3  /* --verbose */
+  HFC_LOG_INFO = 2, /* default */
+  HFC_LOG_DEBUG = 3 /* --verbose */
 } hfc_log_level;
 
 void hfc_log_set_level(hfc_log_level level);

@@ -59,8 +59,8 @@ static void draw(hfc_progress *p, int final) {
   bar[width] = '\0';
   double el = t - p->t_start;
   double eta = done > 0 ? el * (double)(p->total - done) / (double)done : 0.0;
-  fprintf(stderr, "\r%s: %s [%s] %lld/%lld %.0fs eta %.0fs\033[K", hfc_log_program(), p->label,
-          bar, (long long)done, (long long)p->total, el, eta);
+  fprintf(stderr, "\r%s: %s [%s] %lld/%lld %.0fs eta %.0fs\033[K", hfc_log_program(), p->label, bar,
+          (long long)done, (long long)p->total, el, eta);
   fflush(stderr);
 }
 

@@ -60,8 +60,8 @@ int hfc_camera_check(const hfc_camera *cam, const char *label) {
     HFC_RETURN_ERROR_IF(!isfinite(cam->params[i]), HFC_ERANGE,
                         "%s: %s parameter %d is not a finite number", label, m->name, i + 1);
   int two_focals = !single_focal(cam->model_id) && cam->model_id != HFC_CAMERA_SIMPLE_PINHOLE;
-  HFC_RETURN_ERROR_IF(!(cam->params[0] > 0) || (two_focals && !(cam->params[1] > 0)),
-                      HFC_ERANGE, "%s: focal length must be positive", label);
+  HFC_RETURN_ERROR_IF(!(cam->params[0] > 0) || (two_focals && !(cam->params[1] > 0)), HFC_ERANGE,
+                      "%s: focal length must be positive", label);
   return HFC_OK;
 }
 
@@ -91,7 +91,8 @@ int hfc_camera_get_intrinsics(const hfc_camera *cam, const char *label, hfc_intr
       out->dist[4] = p[8];
       HFC_RETURN_ERROR_IF(p[9] != 0 || p[10] != 0 || p[11] != 0, HFC_EUNSUPPORTED,
                           "%s: FULL_OPENCV with nonzero k4, k5, k6 (rational distortion) is "
-                          "not supported", label);
+                          "not supported",
+                          label);
       return HFC_OK;
     default:
       return hfc_error_set(HFC_EUNSUPPORTED, "%s: unsupported camera model id %d", label,
@@ -135,8 +136,9 @@ int hfc_camera_from_intrinsics(const hfc_intrinsics *in, int width, int height, 
                         "%s: unsupported camera model id %d", label, model_id);
     HFC_RETURN_ERROR_IF(!representable(in, model_id), HFC_EINVAL,
                         "%s: camera model %s cannot hold these intrinsics (fx %.17g, fy %.17g, "
-                        "dist %g %g %g %g %g)", label, hfc_camera_model_name(model_id), in->fx,
-                        in->fy, in->dist[0], in->dist[1], in->dist[2], in->dist[3], in->dist[4]);
+                        "dist %g %g %g %g %g)",
+                        label, hfc_camera_model_name(model_id), in->fx, in->fy, in->dist[0],
+                        in->dist[1], in->dist[2], in->dist[3], in->dist[4]);
   }
   out->model_id = model_id;
   out->width = width;
@@ -342,8 +344,8 @@ int hfc_camera_undistort(const double dist[5], const double xd[2], double xu[2])
   for (int it = 0; it < HFC_UNDISTORT_MAX_ITER && !(res <= tol); it++) {
     double det = J[0] * J[3] - J[1] * J[2];
     if (!isfinite(det) || fabs(det) < 1e-300)
-      HFC_FAIL_GOTO(rc, fail, HFC_ERANGE,
-                    "undistort: singular distortion Jacobian at (%g, %g)", x[0], x[1]);
+      HFC_FAIL_GOTO(rc, fail, HFC_ERANGE, "undistort: singular distortion Jacobian at (%g, %g)",
+                    x[0], x[1]);
     double r0 = f[0] - xd[0], r1 = f[1] - xd[1];
     double dx0 = -(J[3] * r0 - J[1] * r1) / det;
     double dx1 = -(-J[2] * r0 + J[0] * r1) / det;
@@ -369,8 +371,7 @@ int hfc_camera_undistort(const double dist[5], const double xd[2], double xu[2])
   double radial = 1 + r2 * (dist[0] + r2 * (dist[1] + r2 * dist[4]));
   if (!(J[0] * J[3] - J[1] * J[2] > 0) || !(radial > 0))
     HFC_FAIL_GOTO(rc, fail, HFC_ERANGE,
-                  "undistort: (%g, %g) lies beyond the fold of the distortion model", xd[0],
-                  xd[1]);
+                  "undistort: (%g, %g) lies beyond the fold of the distortion model", xd[0], xd[1]);
   xu[0] = x[0];
   xu[1] = x[1];
   return HFC_OK;
@@ -437,8 +438,7 @@ int hfc_camera_project_world(const hfc_intrinsics *K, const double R[9], const d
     const double S[9] = {0, a[2], -a[1], -a[2], 0, a[0], a[1], -a[0], 0};
     for (int r = 0; r < 2; r++) {
       for (int c = 0; c < 3; c++) {
-        J_pose[6 * r + c] =
-            Jc[3 * r] * S[c] + Jc[3 * r + 1] * S[3 + c] + Jc[3 * r + 2] * S[6 + c];
+        J_pose[6 * r + c] = Jc[3 * r] * S[c] + Jc[3 * r + 1] * S[3 + c] + Jc[3 * r + 2] * S[6 + c];
         J_pose[6 * r + 3 + c] = Jc[3 * r + c];
       }
     }

@@ -59,8 +59,15 @@ typedef struct hfc_intrinsics {
 } hfc_intrinsics;
 
 enum {
-  HFC_INTR_FX = 0, HFC_INTR_FY, HFC_INTR_CX, HFC_INTR_CY,
-  HFC_INTR_K1, HFC_INTR_K2, HFC_INTR_P1, HFC_INTR_P2, HFC_INTR_K3,
+  HFC_INTR_FX = 0,
+  HFC_INTR_FY,
+  HFC_INTR_CX,
+  HFC_INTR_CY,
+  HFC_INTR_K1,
+  HFC_INTR_K2,
+  HFC_INTR_P1,
+  HFC_INTR_P2,
+  HFC_INTR_K3,
   HFC_INTR_COUNT /* 9 */
 };
 

@@ -10,10 +10,10 @@
 int hfc_mesh_create(size_t n_vertices, size_t n_faces, size_t n_corners, unsigned attrs,
                     hfc_mesh **out) {
   *out = NULL;
-  HFC_RETURN_ERROR_IF(n_vertices > HFC_MESH_MAX_COUNT || n_corners > HFC_MESH_MAX_COUNT ||
-                          n_faces > n_corners,
-                      HFC_ERANGE, "mesh too large (%zu vertices, %zu faces, %zu corners)",
-                      n_vertices, n_faces, n_corners);
+  HFC_RETURN_ERROR_IF(
+      n_vertices > HFC_MESH_MAX_COUNT || n_corners > HFC_MESH_MAX_COUNT || n_faces > n_corners,
+      HFC_ERANGE, "mesh too large (%zu vertices, %zu faces, %zu corners)", n_vertices, n_faces,
+      n_corners);
   hfc_mesh *m = calloc(1, sizeof *m);
   HFC_RETURN_ERROR_IF(!m, HFC_ENOMEM, "out of memory");
   m->n_vertices = n_vertices;
@@ -188,8 +188,7 @@ int hfc_mesh_extract_faces(const hfc_mesh *m, const uint8_t *keep_face, hfc_mesh
     goto out;
   }
   unsigned attrs = (m->normals ? HFC_MESH_NORMALS : 0) | (m->colors ? HFC_MESH_COLORS : 0) |
-                   (m->uvs ? HFC_MESH_UVS : 0) |
-                   (m->face_texcoords ? HFC_MESH_FACE_TEXCOORDS : 0) |
+                   (m->uvs ? HFC_MESH_UVS : 0) | (m->face_texcoords ? HFC_MESH_FACE_TEXCOORDS : 0) |
                    (m->face_normals ? HFC_MESH_FACE_NORMALS : 0);
   rc = hfc_mesh_create(nv, n_faces, n_corners, attrs, &r);
   if (rc < 0) {
@@ -222,7 +221,8 @@ int hfc_mesh_extract_faces(const hfc_mesh *m, const uint8_t *keep_face, hfc_mesh
     }
     r->n_texcoords = nt;
     for (size_t i = 0; i < n_corners; i++)
-      if (r->face_texcoords[i] != HFC_MESH_NONE) r->face_texcoords[i] = tremap[r->face_texcoords[i]];
+      if (r->face_texcoords[i] != HFC_MESH_NONE)
+        r->face_texcoords[i] = tremap[r->face_texcoords[i]];
   }
   if (m->face_normals) {
     for (size_t i = 0; i < n_corners; i++) r->face_normals[i] = m->face_normals[corners[i]];
@@ -305,8 +305,7 @@ int hfc_mesh_triangulate(const hfc_mesh *m, hfc_mesh **out) {
   }
   hfc_mesh *r;
   unsigned attrs = (m->normals ? HFC_MESH_NORMALS : 0) | (m->colors ? HFC_MESH_COLORS : 0) |
-                   (m->uvs ? HFC_MESH_UVS : 0) |
-                   (m->face_texcoords ? HFC_MESH_FACE_TEXCOORDS : 0) |
+                   (m->uvs ? HFC_MESH_UVS : 0) | (m->face_texcoords ? HFC_MESH_FACE_TEXCOORDS : 0) |
                    (m->face_normals ? HFC_MESH_FACE_NORMALS : 0);
   HFC_RETURN_ERROR_IF(n_tris > HFC_MESH_MAX_COUNT / 3, HFC_ERANGE,
                       "mesh too large to triangulate (%zu triangles)", n_tris);
@@ -433,8 +432,8 @@ int hfc_mesh_validate(const hfc_mesh *m, const char *label) {
                       "%s: vertex %zu has a non-finite normal", label, i / 3);
   HFC_RETURN_ERROR_IF(m->uvs && !all_finite(m->uvs, 2 * m->n_vertices, &i), HFC_ERANGE,
                       "%s: vertex %zu has a non-finite texture coordinate", label, i / 2);
-  HFC_RETURN_ERROR_IF(m->texcoords && !all_finite(m->texcoords, 2 * m->n_texcoords, &i),
-                      HFC_ERANGE, "%s: texture coordinate %zu is not finite", label, i / 2);
+  HFC_RETURN_ERROR_IF(m->texcoords && !all_finite(m->texcoords, 2 * m->n_texcoords, &i), HFC_ERANGE,
+                      "%s: texture coordinate %zu is not finite", label, i / 2);
   HFC_RETURN_ERROR_IF(m->obj_normals && !all_finite(m->obj_normals, 3 * m->n_obj_normals, &i),
                       HFC_ERANGE, "%s: normal %zu is not finite", label, i / 3);
   if (m->n_groups) {

@@ -58,9 +58,12 @@ int hfc_dt_opts_check(const hfc_dt_opts *o) {
 
 const char *hfc_dt_mode_name(hfc_dt_mode mode) {
   switch (mode) {
-    case HFC_DT_TO_CONTOUR: return "contour";
-    case HFC_DT_TO_FOREGROUND: return "foreground";
-    case HFC_DT_TO_BACKGROUND: return "background";
+    case HFC_DT_TO_CONTOUR:
+      return "contour";
+    case HFC_DT_TO_FOREGROUND:
+      return "foreground";
+    case HFC_DT_TO_BACKGROUND:
+      return "background";
   }
   return "?";
 }
@@ -69,10 +72,14 @@ int hfc_dt_is_foreground(const hfc_image *m, int32_t x, int32_t y) {
   const void *row = hfc_image_row(m, y);
   const size_t i = (size_t)x * (size_t)m->channels;
   switch (m->type) {
-    case HFC_PIXEL_U8: return ((const uint8_t *)row)[i] >= 128;
-    case HFC_PIXEL_U16: return ((const uint16_t *)row)[i] >= 32768;
-    case HFC_PIXEL_F16: return hfc_half_to_float(((const uint16_t *)row)[i]) >= 0.5f;
-    case HFC_PIXEL_F32: return ((const float *)row)[i] >= 0.5f;
+    case HFC_PIXEL_U8:
+      return ((const uint8_t *)row)[i] >= 128;
+    case HFC_PIXEL_U16:
+      return ((const uint16_t *)row)[i] >= 32768;
+    case HFC_PIXEL_F16:
+      return hfc_half_to_float(((const uint16_t *)row)[i]) >= 0.5f;
+    case HFC_PIXEL_F32:
+      return ((const float *)row)[i] >= 0.5f;
   }
   return 0;
 }
@@ -106,8 +113,8 @@ static void threshold_row(const hfc_image *m, int32_t y, uint8_t *restrict lab) 
 }
 
 /* Label bits of pixel x of a row r (thresholded 0/1) between rows up and down. */
-static inline uint8_t label_of(const uint8_t *r, const uint8_t *up, const uint8_t *down,
-                               int32_t x, int32_t w) {
+static inline uint8_t label_of(const uint8_t *r, const uint8_t *up, const uint8_t *down, int32_t x,
+                               int32_t w) {
   if (!r[x]) return BIT_BG;
   const int edge = (x > 0 && !r[x - 1]) || (x + 1 < w && !r[x + 1]) || !up[x] || !down[x];
   return edge ? BIT_CONTOUR : BIT_FG;
@@ -219,8 +226,8 @@ typedef struct pass_spec {
 } pass_spec;
 
 /* Column pass over columns [x0, x1): g = distance to the nearest target in the column. */
-static void column_pass(const uint8_t *restrict lab, int32_t w, int32_t h, int32_t x0,
-                        int32_t x1, uint8_t target, float *restrict g) {
+static void column_pass(const uint8_t *restrict lab, int32_t w, int32_t h, int32_t x0, int32_t x1,
+                        uint8_t target, float *restrict g) {
   for (int32_t y = 0; y < h; y++) {
     const uint8_t *restrict l = lab + (size_t)y * w;
     float *restrict gr = g + (size_t)y * w;

@@ -113,10 +113,10 @@ typedef enum tex_kind { TEX_FLAT, TEX_STRIPES, TEX_NOISE, TEX_HAIR, TEX_DENIM, T
 typedef struct material {
   double c0[3], c1[3]; /* base colour and second colour (stripes, streaks) */
   tex_kind tex;
-  double period;       /* stripe/check period in px */
-  double dir[2];       /* stripe direction (unit) */
-  double noise_amp;    /* relative brightness modulation */
-  double noise_scale;  /* px per noise cell */
+  double period;      /* stripe/check period in px */
+  double dir[2];      /* stripe direction (unit) */
+  double noise_amp;   /* relative brightness modulation */
+  double noise_scale; /* px per noise cell */
   uint64_t seed;
 } material;
 
@@ -125,7 +125,8 @@ typedef struct material {
 static void material_eval(const material *m, double x, double y, double shade, double out[3]) {
   double mix = 0, mod = 1;
   switch (m->tex) {
-    case TEX_FLAT: break;
+    case TEX_FLAT:
+      break;
     case TEX_STRIPES: {
       double s = sin(2 * M_PI * (x * m->dir[0] + y * m->dir[1]) / m->period);
       mix = smoothstep(-0.25, 0.25, s);
@@ -149,10 +150,12 @@ static void material_eval(const material *m, double x, double y, double shade, d
       mix = 0.6 * fbm(m->seed, u, v, 2) + 0.4 * fbm(m->seed + 1, x / 40.0, y / 40.0, 2);
       break;
     }
-    case TEX_NOISE: break;
+    case TEX_NOISE:
+      break;
   }
   if (m->noise_amp > 0)
-    mod = 1 + m->noise_amp * 2 * (fbm(m->seed + 99, x / m->noise_scale, y / m->noise_scale, 3) - 0.5);
+    mod =
+        1 + m->noise_amp * 2 * (fbm(m->seed + 99, x / m->noise_scale, y / m->noise_scale, 3) - 0.5);
   for (int c = 0; c < 3; c++) {
     double v = (m->c0[c] + (m->c1[c] - m->c0[c]) * mix) * mod * shade;
     out[c] = clampd(v, 0, 1);
@@ -170,7 +173,7 @@ typedef struct part {
   double vx, vy;                 /* displacement over the shutter; at time t in [-0.5, 0.5]
                                     the part sits at rest position + t * v */
   int mat;
-  double x0, y0, x1, y1;         /* bounding box over the shutter, 1 px margin */
+  double x0, y0, x1, y1; /* bounding box over the shutter, 1 px margin */
 } part;
 
 #define MAX_PARTS 256
@@ -186,14 +189,14 @@ typedef struct scene {
   /* lighting and screen */
   double wall_rgb[3], floor_rgb[3];
   double grad_x, grad_y, vignette, blotch;
-  double floor_y0, floor_slope, cove;   /* floor line y = floor_y0 + floor_slope * (x - w/2) */
+  double floor_y0, floor_slope, cove; /* floor line y = floor_y0 + floor_slope * (x - w/2) */
   double floor_grad;
   double seam_x, seam_slope, seam_w, seam_depth;
   double fold_x, fold_slope, fold_w, fold_amp;
   double feet_y, feet_x[2];
   double shadow_wall, shadow_floor, wall_dx, wall_dy, wall_blur, floor_sx, floor_sy;
   double spill_lambda, spill_floor;
-  double light_x;                        /* key light side: -1 left, +1 right */
+  double light_x; /* key light side: -1 left, +1 right */
   uint64_t seed_bg;
 } scene;
 
@@ -219,8 +222,8 @@ static void part_bbox(part *p) {
   p->y1 = y1 + hy + 1;
 }
 
-static part *add_capsule(scene *s, double ax, double ay, double bx, double by, double ra,
-                         double rb, int mat) {
+static part *add_capsule(scene *s, double ax, double ay, double bx, double by, double ra, double rb,
+                         int mat) {
   if (s->n_parts >= MAX_PARTS) return NULL;
   part *p = &s->parts[s->n_parts++];
   memset(p, 0, sizeof *p);
@@ -299,15 +302,15 @@ static void set_rgb(double *d, double r, double g, double b) {
 
 /* Random shirt for the plain outfit: stripes, checks or a noisy solid in non-green colours. */
 static material random_shirt(rng *r, double px_scale) {
-  static const double palette[][3] = {
-      {0.80, 0.15, 0.15}, {0.92, 0.92, 0.90}, {0.15, 0.20, 0.55}, {0.55, 0.55, 0.58},
-      {0.10, 0.10, 0.12}, {0.85, 0.55, 0.15}, {0.60, 0.20, 0.45}, {0.95, 0.85, 0.30},
-      {0.30, 0.45, 0.80}, {0.45, 0.25, 0.15}};
+  static const double palette[][3] = {{0.80, 0.15, 0.15}, {0.92, 0.92, 0.90}, {0.15, 0.20, 0.55},
+                                      {0.55, 0.55, 0.58}, {0.10, 0.10, 0.12}, {0.85, 0.55, 0.15},
+                                      {0.60, 0.20, 0.45}, {0.95, 0.85, 0.30}, {0.30, 0.45, 0.80},
+                                      {0.45, 0.25, 0.15}};
   int n = (int)(sizeof palette / sizeof palette[0]);
   int a = rng_int(r, n), b = rng_int(r, n - 1);
   if (b >= a) b++;
-  material m = mat_flat(palette[a][0], palette[a][1], palette[a][2], 0.06, 9 * px_scale,
-                        rng_u64(r));
+  material m =
+      mat_flat(palette[a][0], palette[a][1], palette[a][2], 0.06, 9 * px_scale, rng_u64(r));
   set_rgb(m.c1, palette[b][0], palette[b][1], palette[b][2]);
   double kind = rng_uni(r);
   m.tex = kind < 0.45 ? TEX_STRIPES : (kind < 0.7 ? TEX_CHECK : TEX_NOISE);
@@ -325,8 +328,8 @@ typedef struct figure {
 } figure;
 
 /* Adds a hair strand: a chain of thin capsules from (x, y) going in direction ang, curling. */
-static void add_strand(scene *s, rng *r, double x, double y, double ang, double len,
-                       double width, int mat) {
+static void add_strand(scene *s, rng *r, double x, double y, double ang, double len, double width,
+                       int mat) {
   int n = 6 + rng_int(r, 5);
   double step = len / n, curl = rng_range(r, -0.25, 0.25);
   double rad = width * 0.5;
@@ -348,16 +351,23 @@ static void build_figure(scene *s, rng *r, const figure *f, int outfit, double b
   uint64_t ms = rng_u64(r);
 
   /* skin, hair, clothing */
-  static const double skins[][3] = {{0.92, 0.74, 0.62}, {0.80, 0.60, 0.47}, {0.62, 0.44, 0.33},
-                                    {0.42, 0.28, 0.20}, {0.95, 0.80, 0.70}};
-  static const double hairs[][3] = {{0.08, 0.06, 0.05}, {0.30, 0.20, 0.12}, {0.55, 0.42, 0.25},
-                                    {0.80, 0.68, 0.45}, {0.45, 0.18, 0.08}};
+  static const double skins[][3] = {{0.92, 0.74, 0.62},
+                                    {0.80, 0.60, 0.47},
+                                    {0.62, 0.44, 0.33},
+                                    {0.42, 0.28, 0.20},
+                                    {0.95, 0.80, 0.70}};
+  static const double hairs[][3] = {{0.08, 0.06, 0.05},
+                                    {0.30, 0.20, 0.12},
+                                    {0.55, 0.42, 0.25},
+                                    {0.80, 0.68, 0.45},
+                                    {0.45, 0.18, 0.08}};
   const double *sk = skins[rng_int(r, 5)];
   const double *hr = hairs[rng_int(r, 5)];
   material skin = mat_flat(sk[0], sk[1], sk[2], 0.05, 6 * px_scale, ms + 1);
   material hair = mat_flat(hr[0], hr[1], hr[2], 0.10, 3 * px_scale, ms + 2);
   hair.tex = TEX_HAIR;
-  set_rgb(hair.c1, fmin(1, hr[0] * 1.6 + 0.05), fmin(1, hr[1] * 1.6 + 0.05), fmin(1, hr[2] * 1.6 + 0.04));
+  set_rgb(hair.c1, fmin(1, hr[0] * 1.6 + 0.05), fmin(1, hr[1] * 1.6 + 0.05),
+          fmin(1, hr[2] * 1.6 + 0.04));
   hair.dir[0] = 0;
   hair.dir[1] = 1;
   hair.noise_scale = 1.5 * px_scale;
@@ -382,8 +392,8 @@ static void build_figure(scene *s, rng *r, const figure *f, int outfit, double b
     case HFC_GS_OUTFIT_OLIVE:
       shirt = mat_flat(rng_range(r, 0.36, 0.46), rng_range(r, 0.38, 0.46), rng_range(r, 0.16, 0.24),
                        0.08, 5 * px_scale, ms + 4); /* olive jacket */
-      trousers = mat_flat(rng_range(r, 0.55, 0.62), rng_range(r, 0.50, 0.56), rng_range(r, 0.32, 0.38),
-                          0.06, 5 * px_scale, ms + 5); /* khaki */
+      trousers = mat_flat(rng_range(r, 0.55, 0.62), rng_range(r, 0.50, 0.56),
+                          rng_range(r, 0.32, 0.38), 0.06, 5 * px_scale, ms + 5); /* khaki */
       trousers.tex = TEX_DENIM;
       trousers.noise_scale = 2 * px_scale;
       set_rgb(trousers.c1, trousers.c0[0] * 0.85, trousers.c0[1] * 0.85, trousers.c0[2] * 0.85);
@@ -476,10 +486,10 @@ static void build_figure(scene *s, rng *r, const figure *f, int outfit, double b
                 forearm_mat);
     if (long_sleeves) /* a skin wrist between sleeve and hand */
       add_capsule(s, wrist[a][0] - dx * 0.01 * S, wrist[a][1] - dy * 0.01 * S,
-                  wrist[a][0] + dx * 0.015 * S, wrist[a][1] + dy * 0.015 * S, 0.017 * S,
-                  0.016 * S, m_skin);
-    add_capsule(s, shoulder[a][0], shoulder[a][1], elbow[a][0], elbow[a][1], 0.036 * S,
-                0.028 * S, m_shirt);
+                  wrist[a][0] + dx * 0.015 * S, wrist[a][1] + dy * 0.015 * S, 0.017 * S, 0.016 * S,
+                  m_skin);
+    add_capsule(s, shoulder[a][0], shoulder[a][1], elbow[a][0], elbow[a][1], 0.036 * S, 0.028 * S,
+                m_shirt);
     last_arm_part[a] = s->n_parts;
   }
   /* head, cap, hair strands, neck */
@@ -504,8 +514,8 @@ static void build_figure(scene *s, rng *r, const figure *f, int outfit, double b
                rng_range(r, 0.03, 0.08) * S, width, m_hair);
   }
   /* torso: shoulders, chest, belly, pelvis */
-  add_capsule(s, cx - sh_half, sh_y + 0.012 * S, cx + sh_half, sh_y + 0.012 * S, 0.04 * S,
-              0.04 * S, m_shirt);
+  add_capsule(s, cx - sh_half, sh_y + 0.012 * S, cx + sh_half, sh_y + 0.012 * S, 0.04 * S, 0.04 * S,
+              m_shirt);
   add_capsule(s, cx, sh_y + 0.05 * S, cx, hip_y - 0.05 * S, 0.11 * S, 0.092 * S, m_shirt);
   add_ellipse(s, cx, hip_y, 0.105 * S, 0.06 * S, 0, m_trousers);
   /* legs */
@@ -928,8 +938,9 @@ int hfc_greenscreen_render(const hfc_greenscreen_opts *o, hfc_greenscreen_frame 
         /* spill: screen light bounced onto the figure, strongest at the outline (grazing
          * angles, light wrap), plus floor bounce on the lower body and a weak ambient part */
         double d = dist[i] / 3.0;
-        double sp = spill * (0.55 * exp(-d / s->spill_lambda) + 0.06 +
-                             s->spill_floor * 0.5 * smoothstep(s->floor_y0 - 0.25 * H, s->feet_y, py));
+        double sp =
+            spill * (0.55 * exp(-d / s->spill_lambda) + 0.06 +
+                     s->spill_floor * 0.5 * smoothstep(s->floor_y0 - 0.25 * H, s->feet_y, py));
         double kn = s->wall_rgb[1];
         for (int c = 0; c < 3; c++) {
           double light = s->wall_rgb[c] / kn; /* screen colour, green = 1 */

@@ -25,11 +25,11 @@
 #include "core/hfc_image.h"
 
 typedef enum hfc_gs_outfit {
-  HFC_GS_OUTFIT_RANDOM = -1,     /* drawn from the seed */
-  HFC_GS_OUTFIT_PLAIN = 0,       /* striped or patterned shirt, jeans or dark trousers */
-  HFC_GS_OUTFIT_DARK_GREEN = 1,  /* dark green shirt with sleeves (touches the outline) */
-  HFC_GS_OUTFIT_OLIVE = 2,       /* olive/khaki trousers and jacket */
-  HFC_GS_OUTFIT_TEAL = 3         /* teal top and a teal cap */
+  HFC_GS_OUTFIT_RANDOM = -1,    /* drawn from the seed */
+  HFC_GS_OUTFIT_PLAIN = 0,      /* striped or patterned shirt, jeans or dark trousers */
+  HFC_GS_OUTFIT_DARK_GREEN = 1, /* dark green shirt with sleeves (touches the outline) */
+  HFC_GS_OUTFIT_OLIVE = 2,      /* olive/khaki trousers and jacket */
+  HFC_GS_OUTFIT_TEAL = 3        /* teal top and a teal cap */
 } hfc_gs_outfit;
 #define HFC_GS_N_OUTFITS 4
 
@@ -37,11 +37,11 @@ typedef enum hfc_gs_outfit {
 typedef struct hfc_greenscreen_opts {
   int32_t width, height; /* 64..16384 each */
   uint64_t seed;
-  int outfit;            /* hfc_gs_outfit */
-  double noise_sigma;    /* sensor noise std at mid-grey, 0..1 scale (drawn: 0.006..0.016) */
-  double motion_blur;    /* blur length of the fastest limb in px (drawn: 0 or 4..14, scaled) */
-  double spill;          /* spill strength 0..1 (drawn: 0.15..0.5) */
-  int shadows;           /* 1: cast shadows on wall and floor, 0: none (drawn: 1) */
+  int outfit;         /* hfc_gs_outfit */
+  double noise_sigma; /* sensor noise std at mid-grey, 0..1 scale (drawn: 0.006..0.016) */
+  double motion_blur; /* blur length of the fastest limb in px (drawn: 0 or 4..14, scaled) */
+  double spill;       /* spill strength 0..1 (drawn: 0.15..0.5) */
+  int shadows;        /* 1: cast shadows on wall and floor, 0: none (drawn: 1) */
 } hfc_greenscreen_opts;
 
 /* Defaults: 384x384, seed 1, everything drawn from the seed. */

@@ -57,23 +57,24 @@
 #endif
 
 /* Tuning constants (see docs/parts/keying.md for why each has its value). */
-#define LUT_N 128          /* chromaticity table cells per axis */
-#define N_ARCS 16          /* border arcs sampled for the screen's chromaticities */
-#define N_DIRS 16          /* directions searched for foreground candidates */
-#define MU2 0.05f          /* squared weight of the brightness prior in unmixing */
+#define LUT_N 128            /* chromaticity table cells per axis */
+#define N_ARCS 16            /* border arcs sampled for the screen's chromaticities */
+#define N_DIRS 16            /* directions searched for foreground candidates */
+#define MU2 0.05f            /* squared weight of the brightness prior in unmixing */
 #define REGION_CHROMA 0.015f /* chromaticity offset an enclosed screen region may have */
-#define SHADE_MIN 0.8f     /* a pixel this close to a shade of B is not core... */
+#define SHADE_MIN 0.8f       /* a pixel this close to a shade of B is not core... */
 #define SHADE_MAX 1.25f
-#define NOISE_CLIP 3.0f    /* alpha within this many noise std of 0 or 1 snaps */
-#define JPEG_SHARPNESS 0.15f /* chroma/luma high-frequency ratio below which chroma is subsampled */
-#define JPEG_CHROMA_W 0.01f /* weight of chroma against luma when unmixing subsampled input */
-#define JPEG_CLIP 0.4f     /* subsampled input: alpha within this of 0 or 1 snaps (ringing) */
-#define JPEG_GF_RADIUS 1   /* guided-filter window radius of the JPEG refinement (px) */
-#define JPEG_GF_EPS 1e-4f  /* its ridge: about (0.01 luma)^2, the JPEG error of luma */
-#define JPEG_GF_BAND 1     /* the uncertain band is dilated by this (px) */
-#define JPEG_GF_SNAP 0.05f /* its output within this of 0 or 1 snaps (keeps sharpening slopes) */
-#define JPEG_SIGMA 0.006f  /* noise floor for subsampled input */
-#define SHARPEN_SLOPE 0.28f /* JPEG: alpha slopes (1/px) from here to 0.8 are steepened */
+#define NOISE_CLIP 3.0f      /* alpha within this many noise std of 0 or 1 snaps */
+#define JPEG_SHARPNESS 0.15f /* chroma/luma high-frequency ratio below which chroma is subsampled \
+                              */
+#define JPEG_CHROMA_W 0.01f  /* weight of chroma against luma when unmixing subsampled input */
+#define JPEG_CLIP 0.4f       /* subsampled input: alpha within this of 0 or 1 snaps (ringing) */
+#define JPEG_GF_RADIUS 1     /* guided-filter window radius of the JPEG refinement (px) */
+#define JPEG_GF_EPS 1e-4f    /* its ridge: about (0.01 luma)^2, the JPEG error of luma */
+#define JPEG_GF_BAND 1       /* the uncertain band is dilated by this (px) */
+#define JPEG_GF_SNAP 0.05f   /* its output within this of 0 or 1 snaps (keeps sharpening slopes) */
+#define JPEG_SIGMA 0.006f    /* noise floor for subsampled input */
+#define SHARPEN_SLOPE 0.28f  /* JPEG: alpha slopes (1/px) from here to 0.8 are steepened */
 
 hfc_key_opts hfc_key_opts_default(void) {
   hfc_key_opts o;
@@ -130,7 +131,9 @@ void hfc_key_result_free(hfc_key_result *r) {
 
 /* ---------------------------------------------------------------- small helpers */
 
-static float dot3(const float *a, const float *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static float dot3(const float *a, const float *b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 static void swapf(float *a, float *b) {
   float t = *a;
@@ -154,9 +157,12 @@ static float median(float *v, size_t n) {
         j--;
       }
     }
-    if (k <= j) hi = j;
-    else if (k >= i) lo = i;
-    else break;
+    if (k <= j)
+      hi = j;
+    else if (k >= i)
+      lo = i;
+    else
+      break;
   }
   return v[k];
 }
@@ -165,8 +171,7 @@ static float median(float *v, size_t n) {
 static int to_rgb(const hfc_image *img, const char *label, float **out) {
   *out = NULL;
   HFC_RETURN_ERROR_IF(img->channels < 3, HFC_EUNSUPPORTED,
-                      "%s: %d-channel image; keying needs colour (RGB)", label,
-                      (int)img->channels);
+                      "%s: %d-channel image; keying needs colour (RGB)", label, (int)img->channels);
   int32_t w = img->width, h = img->height, ch = img->channels;
   float *rgb = hfc_malloc_array((size_t)w * (size_t)h, 3 * sizeof(float));
   if (!rgb) return HFC_ENOMEM;
@@ -182,10 +187,18 @@ static int to_rgb(const hfc_image *img, const char *label, float **out) {
         size_t i = (size_t)x * ch + c;
         float v;
         switch (t) {
-          case HFC_PIXEL_U8: v = lut8[((const uint8_t *)row)[i]]; break;
-          case HFC_PIXEL_U16: v = ((const uint16_t *)row)[i] * (1.0f / 65535.0f); break;
-          case HFC_PIXEL_F16: v = hfc_half_to_float(((const uint16_t *)row)[i]); break;
-          default: v = ((const float *)row)[i]; break;
+          case HFC_PIXEL_U8:
+            v = lut8[((const uint8_t *)row)[i]];
+            break;
+          case HFC_PIXEL_U16:
+            v = ((const uint16_t *)row)[i] * (1.0f / 65535.0f);
+            break;
+          case HFC_PIXEL_F16:
+            v = hfc_half_to_float(((const uint16_t *)row)[i]);
+            break;
+          default:
+            v = ((const float *)row)[i];
+            break;
         }
         if (!(v >= 0)) v = 0; /* NaN and negatives */
         if (v > 1) v = 1;
@@ -210,15 +223,15 @@ static int ring_step(int32_t w, int32_t h) {
   int s = (int)(n_ring / 20000);
   return s < 1 ? 1 : s;
 }
-#define FOR_RING(w, h, rw, x, y, body)                                        \
-  for (int32_t y = 0, step_ = ring_step(w, h); y < (h); y++) {                \
-    int full_ = y < (rw) || y >= (h) - (rw);                                  \
-    for (int32_t x = 0; x < (w); x++) {                                       \
-      if (!full_ && x == (rw)) x = (w) - (rw) > (rw) ? (w) - (rw) : (rw);     \
-      if (x >= (w)) break;                                                    \
-      if ((x + y) % step_) continue;                                          \
-      body                                                                    \
-    }                                                                         \
+#define FOR_RING(w, h, rw, x, y, body)                                    \
+  for (int32_t y = 0, step_ = ring_step(w, h); y < (h); y++) {            \
+    int full_ = y < (rw) || y >= (h) - (rw);                              \
+    for (int32_t x = 0; x < (w); x++) {                                   \
+      if (!full_ && x == (rw)) x = (w) - (rw) > (rw) ? (w) - (rw) : (rw); \
+      if (x >= (w)) break;                                                \
+      if ((x + y) % step_) continue;                                      \
+      body                                                                \
+    }                                                                     \
   }
 
 /* A screen pixel's key channel dominates the other two by a clear margin. */
@@ -291,7 +304,8 @@ static int estimate_border(const float *rgb, int32_t w, int32_t h, const char *l
     FOR_RING(w, h, rw, x, y, {
       size_t i = (size_t)y * w + x;
       if (x + 1 < w && ok[i] && screen_like(rgb + (i + 1) * 3, kp))
-        for (int c = 0; c < 3 && k < cap; c++) vals[k++] = fabsf(rgb[i * 3 + c] - rgb[i * 3 + 3 + c]);
+        for (int c = 0; c < 3 && k < cap; c++)
+          vals[k++] = fabsf(rgb[i * 3 + c] - rgb[i * 3 + 3 + c]);
     })
     float s = 0.01f;
     if (k >= 16) {
@@ -313,9 +327,12 @@ static int estimate_border(const float *rgb, int32_t w, int32_t h, const char *l
               j--;
             }
           }
-          if (kk <= j) hi = j;
-          else if (kk >= i) lo = i;
-          else break;
+          if (kk <= j)
+            hi = j;
+          else if (kk >= i)
+            lo = i;
+          else
+            break;
         }
         q80 = vals[kk];
       }
@@ -395,7 +412,8 @@ static int chroma_lut(const float *rgb, int32_t w, int32_t h, const float K[3], 
     size_t start[N_ARCS + 1] = {0};
     for (size_t i = 0; i < n; i++) start[arc[i] + 1]++;
     for (int a = 0; a < N_ARCS; a++) start[a + 1] += start[a];
-    float *sr = hfc_malloc_array(n + 1, sizeof(float)), *sg = hfc_malloc_array(n + 1, sizeof(float));
+    float *sr = hfc_malloc_array(n + 1, sizeof(float)),
+          *sg = hfc_malloc_array(n + 1, sizeof(float));
     size_t fill[N_ARCS];
     if (!sr || !sg) {
       free(sr);
@@ -581,8 +599,8 @@ static void pp_smooth(const pyramid *P, int32_t x, int32_t y, float out[3]) {
 /* Solves E = a F - alpha B (E = I - B) in least squares with the prior MU2 |F|^2 (a - alpha)^2
  * pulling the foreground's brightness factor a / alpha toward 1. Returns the residual (prior
  * included); *alpha is unclamped and *sd its noise std for per-channel noise sigma. */
-static float unmix2(const float E[3], const float F[3], const float B[3], float sigma,
-                    float *alpha, float *sd) {
+static float unmix2(const float E[3], const float F[3], const float B[3], float sigma, float *alpha,
+                    float *sd) {
   float FF = dot3(F, F), FB = dot3(F, B), BB = dot3(B, B), EF = dot3(E, F), EB = dot3(E, B);
   float a11 = FF * (1 + MU2), a12 = -(FB + MU2 * FF), a22 = BB + MU2 * FF;
   float det = a11 * a22 - a12 * a12;
@@ -634,12 +652,14 @@ static int on_ramp(const float *rgb, int32_t w, int32_t h, int32_t x, int32_t y,
   int32_t xm = x > 0 ? x - 1 : x, xp = x + 1 < w ? x + 1 : x;
   int32_t ym = y > 0 ? y - 1 : y, yp = y + 1 < h ? y + 1 : y;
   float tot = 0, px = 0, py = 0;
-#define PX(xx, yy, c) rgb[((size_t)(yy) * w + (xx)) * 3 + (c)]
+#define PX(xx, yy, c) rgb[((size_t)(yy)*w + (xx)) * 3 + (c)]
   for (int c = 0; c < 3; c++) {
     float gx = (PX(xp, ym, c) + 2 * PX(xp, y, c) + PX(xp, yp, c) - PX(xm, ym, c) -
-                2 * PX(xm, y, c) - PX(xm, yp, c)) * 0.125f;
+                2 * PX(xm, y, c) - PX(xm, yp, c)) *
+               0.125f;
     float gy = (PX(xm, yp, c) + 2 * PX(x, yp, c) + PX(xp, yp, c) - PX(xm, ym, c) -
-                2 * PX(x, ym, c) - PX(xp, ym, c)) * 0.125f;
+                2 * PX(x, ym, c) - PX(xp, ym, c)) *
+               0.125f;
     tot += gx * gx + gy * gy;
     px += gx * D[c] / dl;
     py += gy * D[c] / dl;
@@ -729,14 +749,16 @@ static int find_screen(const float *rgb, int32_t w, int32_t h, const uint8_t *gb
       for (int32_t x = 0; x < w; x++) {
         size_t i = (size_t)y * w + x;
         int32_t xp = x + 1 < w ? x + 1 : x;
-        for (int c = 0; c < 3; c++) col[(x + 2) % 3][c] = r0[xp * 3 + c] + r1[xp * 3 + c] + r2[xp * 3 + c];
+        for (int c = 0; c < 3; c++)
+          col[(x + 2) % 3][c] = r0[xp * 3 + c] + r1[xp * 3 + c] + r2[xp * 3 + c];
         float m[3];
         for (int c = 0; c < 3; c++) m[c] = (col[0][c] + col[1][c] + col[2][c]) * (1.0f / 9);
         float sum = m[0] + m[1] + m[2];
         int ok = dot3(m, Kn) >= dark && !(gbg && gbg[i]);
         if (ok) {
           float inv = 1.0f / sum;
-          int ri = (int)(m[0] * inv * (LUT_N - 1) + 0.5f), gi = (int)(m[1] * inv * (LUT_N - 1) + 0.5f);
+          int ri = (int)(m[0] * inv * (LUT_N - 1) + 0.5f),
+              gi = (int)(m[1] * inv * (LUT_N - 1) + 0.5f);
           ok = lut[gi * LUT_N + ri] <= tol + 1.35f * sigma * inv;
         }
         cand[i] = (uint8_t)ok;
@@ -932,8 +954,8 @@ static int refine_jpeg(const float *Y, const uint8_t *deep, const uint8_t *gbg, 
 
 static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr,
                     const uint8_t *clean, const uint8_t *deep, const uint8_t *gbg,
-                    const pyramid *pb, const hfc_key_opts *opts, const frame_info *fi,
-                    float *alpha, hfc_key_result *res) {
+                    const pyramid *pb, const hfc_key_opts *opts, const frame_info *fi, float *alpha,
+                    hfc_key_result *res) {
   const int32_t w = cr->w, h = cr->h;
   const size_t n = (size_t)w * (size_t)h;
   int rc = HFC_OK;
@@ -958,8 +980,10 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
            (size_t)w * 3 * sizeof(float));
     for (int32_t x = 0; x < w; x++) {
       size_t i = (size_t)y * w + x;
-      if (!deep[i]) pp_smooth(pb, x + cr->x0, y + cr->y0, bhat + i * 3);
-      else bhat[i * 3] = bhat[i * 3 + 1] = bhat[i * 3 + 2] = 0;
+      if (!deep[i])
+        pp_smooth(pb, x + cr->x0, y + cr->y0, bhat + i * 3);
+      else
+        bhat[i * 3] = bhat[i * 3 + 1] = bhat[i * 3 + 2] = 0;
     }
   }
 
@@ -980,7 +1004,9 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
     for (int32_t x = 0; x < w; x++) {
       size_t i = (size_t)y * w + x;
       if (tmp[i] || (gbg && gbg[i])) continue;
-      core[i] = on_ramp(rgb_frame, W, H, x + cr->x0, y + cr->y0, bhat + i * 3, sigma, fi->ramp_len) ? 2 : 1;
+      core[i] = on_ramp(rgb_frame, W, H, x + cr->x0, y + cr->y0, bhat + i * 3, sigma, fi->ramp_len)
+                    ? 2
+                    : 1;
     }
   for (size_t i = 0; i < n; i++) tmp[i] = core[i] == 2;
   HFC_CHECK_GOTO(rc, hfc_cvkey_morph(tmp, w, h, HFC_CVKEY_DILATE, 1, 0), out);
@@ -993,9 +1019,12 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
   for (int32_t y = 0; y < h; y++)
     for (int32_t x = 0; x < w; x++) {
       size_t i = (size_t)y * w + x;
-      if (core[i]) memcpy(fhat + i * 3, rgb + i * 3, 3 * sizeof(float));
-      else if (!deep[i]) bil3(&pf.lv[0], x * 0.5f - 0.25f, y * 0.5f - 0.25f, fhat + i * 3);
-      else fhat[i * 3] = fhat[i * 3 + 1] = fhat[i * 3 + 2] = 0;
+      if (core[i])
+        memcpy(fhat + i * 3, rgb + i * 3, 3 * sizeof(float));
+      else if (!deep[i])
+        bil3(&pf.lv[0], x * 0.5f - 0.25f, y * 0.5f - 0.25f, fhat + i * 3);
+      else
+        fhat[i * 3] = fhat[i * 3 + 1] = fhat[i * 3 + 2] = 0;
     }
 
   /* 5. alpha */
@@ -1121,8 +1150,12 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
           sharp[i * 3] = a;
           if (deep[i] || core[i] || x == 0 || y == 0 || x + 1 == w || y + 1 == h) continue;
 #define AL(dx, dy) alpha[(size_t)(y + (dy)) * w + (x + (dx))]
-          float gx = (AL(1, -1) + 2 * AL(1, 0) + AL(1, 1) - AL(-1, -1) - 2 * AL(-1, 0) - AL(-1, 1)) * 0.125f;
-          float gy = (AL(-1, 1) + 2 * AL(0, 1) + AL(1, 1) - AL(-1, -1) - 2 * AL(0, -1) - AL(1, -1)) * 0.125f;
+          float gx =
+              (AL(1, -1) + 2 * AL(1, 0) + AL(1, 1) - AL(-1, -1) - 2 * AL(-1, 0) - AL(-1, 1)) *
+              0.125f;
+          float gy =
+              (AL(-1, 1) + 2 * AL(0, 1) + AL(1, 1) - AL(-1, -1) - 2 * AL(0, -1) - AL(1, -1)) *
+              0.125f;
 #undef AL
           float g = sqrtf(gx * gx + gy * gy);
           if (g >= SHARPEN_SLOPE && g < 0.8f) sharp[i * 3] = 0.5f + (a - 0.5f) * (0.8f / g);
@@ -1223,9 +1256,12 @@ static int key_crop(const float *rgb_frame, int32_t W, int32_t H, const crop *cr
 #pragma omp parallel for schedule(static)
   for (size_t i = 0; i < n; i++) {
     float a = alpha[i];
-    if (mask[i] == 2) a = 1;
-    else if (mask[i]) a = a < 0.5f ? 0.5f : a;
-    else if (a >= 0.5f || !tmp[i]) a = 0;
+    if (mask[i] == 2)
+      a = 1;
+    else if (mask[i])
+      a = a < 0.5f ? 0.5f : a;
+    else if (a >= 0.5f || !tmp[i])
+      a = 0;
     alpha[i] = a;
   }
 out:
@@ -1276,10 +1312,18 @@ int hfc_key_compute(const hfc_image *img, const hfc_image *garbage, const hfc_ke
       for (int32_t x = 0; x < w; x++) {
         int zero;
         switch (garbage->type) {
-          case HFC_PIXEL_U8: zero = ((const uint8_t *)row)[x] == 0; break;
-          case HFC_PIXEL_U16: zero = ((const uint16_t *)row)[x] == 0; break;
-          case HFC_PIXEL_F16: zero = !(hfc_half_to_float(((const uint16_t *)row)[x]) > 0); break;
-          default: zero = !(((const float *)row)[x] > 0); break;
+          case HFC_PIXEL_U8:
+            zero = ((const uint8_t *)row)[x] == 0;
+            break;
+          case HFC_PIXEL_U16:
+            zero = ((const uint16_t *)row)[x] == 0;
+            break;
+          case HFC_PIXEL_F16:
+            zero = !(hfc_half_to_float(((const uint16_t *)row)[x]) > 0);
+            break;
+          default:
+            zero = !(((const float *)row)[x] > 0);
+            break;
         }
         gbg[(size_t)y * w + x] = (uint8_t)zero;
       }
@@ -1287,11 +1331,13 @@ int hfc_key_compute(const hfc_image *img, const hfc_image *garbage, const hfc_ke
   }
 
   /* 1. key, noise, chroma subsampling */
-  HFC_CHECK_GOTO(rc, estimate_border(rgb, w, h, label, opts->has_key ? opts->key_rgb : NULL,
-                                     fi.K, &fi.sigma), out);
+  HFC_CHECK_GOTO(
+      rc, estimate_border(rgb, w, h, label, opts->has_key ? opts->key_rgb : NULL, fi.K, &fi.sigma),
+      out);
   {
     float kmag = sqrtf(dot3(fi.K, fi.K));
-    if (!(kmag > 0.02f)) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: key colour is (nearly) black", label);
+    if (!(kmag > 0.02f))
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: key colour is (nearly) black", label);
     for (int c = 0; c < 3; c++) fi.Kn[c] = fi.K[c] / kmag;
   }
   fi.subsampled = chroma_sharpness(rgb, w, h) < JPEG_SHARPNESS;
@@ -1300,7 +1346,8 @@ int hfc_key_compute(const hfc_image *img, const hfc_image *garbage, const hfc_ke
     fi.ramp_len = m / 16 > 40 ? (float)(m / 16) : 40.0f;
     fi.search_r = m / 32 > 12 ? m / 32 : 12;
   }
-  if (fi.subsampled && fi.sigma < JPEG_SIGMA) fi.sigma = JPEG_SIGMA; /* JPEG error is not noise-like */
+  if (fi.subsampled && fi.sigma < JPEG_SIGMA)
+    fi.sigma = JPEG_SIGMA; /* JPEG error is not noise-like */
 
   /* 2, 3. the screen */
   HFC_CHECK_GOTO(rc, find_screen(rgb, w, h, gbg, opts, &fi, clean, &pb), out);

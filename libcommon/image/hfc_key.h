@@ -44,11 +44,11 @@ hfc_key_opts hfc_key_opts_default(void);
 int hfc_key_opts_check(const hfc_key_opts *opts);
 
 typedef struct hfc_key_result {
-  hfc_image *alpha;       /* 1-channel F32 in [0, 1]; owned, freed by hfc_key_result_free */
-  hfc_image *mask;        /* 1-channel U8, 255 where alpha >= 0.5, else 0; owned */
-  float key_rgb[3];       /* the key colour used */
-  float noise_sigma;      /* estimated per-channel noise std of the input (0..1 scale) */
-  int n_components;       /* components kept */
+  hfc_image *alpha;  /* 1-channel F32 in [0, 1]; owned, freed by hfc_key_result_free */
+  hfc_image *mask;   /* 1-channel U8, 255 where alpha >= 0.5, else 0; owned */
+  float key_rgb[3];  /* the key colour used */
+  float noise_sigma; /* estimated per-channel noise std of the input (0..1 scale) */
+  int n_components;  /* components kept */
   int n_holes_filled;
   double screen_fraction; /* fraction of pixels identified as clean screen */
 } hfc_key_result;

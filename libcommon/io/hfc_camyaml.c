@@ -64,8 +64,10 @@ static int read_intrinsics(const hfc_cvyaml *y, const char *label, hfc_camyaml_c
   HFC_FORWARD_IF_ERROR(hfc_cvyaml_get_matrix(y, key, 9, v, &r, &k));
   HFC_RETURN_ERROR_IF(r != 3 || k != 3, HFC_EFORMAT, "%s: camera \"%s\": %s is %dx%d, not 3x3",
                       label, nm, key, r, k);
-  HFC_RETURN_ERROR_IF(v[1] != 0, HFC_EUNSUPPORTED, "%s: camera \"%s\": %s has skew %g (not "
-                      "supported: COLMAP has no skew)", label, nm, key, v[1]);
+  HFC_RETURN_ERROR_IF(v[1] != 0, HFC_EUNSUPPORTED,
+                      "%s: camera \"%s\": %s has skew %g (not "
+                      "supported: COLMAP has no skew)",
+                      label, nm, key, v[1]);
   HFC_RETURN_ERROR_IF(v[3] != 0 || v[6] != 0 || v[7] != 0 || v[8] != 1, HFC_EFORMAT,
                       "%s: camera \"%s\": %s is not a camera matrix [fx 0 cx; 0 fy cy; 0 0 1]",
                       label, nm, key);
@@ -82,12 +84,16 @@ static int read_intrinsics(const hfc_cvyaml *y, const char *label, hfc_camyaml_c
   HFC_FORWARD_IF_ERROR(hfc_cvyaml_get_matrix(y, key, 14, v, &r, &k));
   int n = r * k;
   HFC_RETURN_ERROR_IF((r != 1 && k != 1) || (n != 4 && n != 5 && n != 8 && n != 12 && n != 14),
-                      HFC_EFORMAT, "%s: camera \"%s\": %s is %dx%d (want 1x5 or 5x1; 4, 8, 12, "
-                      "14 coefficients are also read)", label, nm, key, r, k);
+                      HFC_EFORMAT,
+                      "%s: camera \"%s\": %s is %dx%d (want 1x5 or 5x1; 4, 8, 12, "
+                      "14 coefficients are also read)",
+                      label, nm, key, r, k);
   for (int i = 5; i < n; i++)
-    HFC_RETURN_ERROR_IF(v[i] != 0, HFC_EUNSUPPORTED, "%s: camera \"%s\": %s: coefficient %d "
+    HFC_RETURN_ERROR_IF(v[i] != 0, HFC_EUNSUPPORTED,
+                        "%s: camera \"%s\": %s: coefficient %d "
                         "(past k3: rational, thin prism or tilt) is %g; only k1 k2 p1 p2 k3 are "
-                        "supported", label, nm, key, i + 1, v[i]);
+                        "supported",
+                        label, nm, key, i + 1, v[i]);
   for (int i = 0; i < 5; i++) c->K.dist[i] = i < n ? v[i] : 0;
 
   char hk[MAX_NAME + 16], wk[MAX_NAME + 16];
@@ -127,8 +133,8 @@ static int read_pose(const hfc_cvyaml *y, const char *label, hfc_camyaml_camera 
   int has_r = hfc_cvyaml_has(y, rk), has_m = hfc_cvyaml_has(y, mk);
   HFC_RETURN_ERROR_IF(!has_r && !has_m, HFC_ENOENT, "%s: camera \"%s\": neither %s nor %s", label,
                       nm, rk, mk);
-  HFC_RETURN_ERROR_IF(!hfc_cvyaml_has(y, tk), HFC_ENOENT, "%s: camera \"%s\": no key %s", label,
-                      nm, tk);
+  HFC_RETURN_ERROR_IF(!hfc_cvyaml_has(y, tk), HFC_ENOENT, "%s: camera \"%s\": no key %s", label, nm,
+                      tk);
   double rvec[3], Rm[9], Rr[9];
   if (has_r) {
     HFC_FORWARD_IF_ERROR(read_vec3(y, label, nm, rk, rvec));
@@ -140,16 +146,18 @@ static int read_pose(const hfc_cvyaml *y, const char *label, hfc_camyaml_camera 
     HFC_RETURN_ERROR_IF(r != 3 || k != 3, HFC_EFORMAT, "%s: camera \"%s\": %s is %dx%d, not 3x3",
                         label, nm, mk, r, k);
     double det, e = orthonormality_error(Rm, &det);
-    HFC_RETURN_ERROR_IF(e > 1e-5 || !(det > 0), HFC_ERANGE, "%s: camera \"%s\": %s is not a "
-                        "rotation matrix (|R^T R - I| = %.3g, det %.6g)", label, nm, mk, e, det);
+    HFC_RETURN_ERROR_IF(e > 1e-5 || !(det > 0), HFC_ERANGE,
+                        "%s: camera \"%s\": %s is not a "
+                        "rotation matrix (|R^T R - I| = %.3g, det %.6g)",
+                        label, nm, mk, e, det);
   }
   if (has_r && has_m) {
     double d = 0;
     for (int i = 0; i < 9; i++) d = fmax(d, fabs(Rr[i] - Rm[i]));
     HFC_RETURN_ERROR_IF(d > HFC_CAMYAML_R_AGREE, HFC_EMISMATCH,
                         "%s: camera \"%s\": %s (Rodrigues vector) and %s (matrix) disagree by "
-                        "%.3g (> %g); remove one or make them consistent", label, nm, rk, mk, d,
-                        HFC_CAMYAML_R_AGREE);
+                        "%.3g (> %g); remove one or make them consistent",
+                        label, nm, rk, mk, d, HFC_CAMYAML_R_AGREE);
   }
   memcpy(c->R, has_r ? Rr : Rm, sizeof c->R);
   if (!has_r) {
@@ -163,9 +171,8 @@ static int read_pose(const hfc_cvyaml *y, const char *label, hfc_camyaml_camera 
   return HFC_OK;
 }
 
-int hfc_camyaml_parse(const char *intri, size_t n_intri, const char *intri_label,
-                      const char *extri, size_t n_extri, const char *extri_label,
-                      hfc_camyaml_set **out) {
+int hfc_camyaml_parse(const char *intri, size_t n_intri, const char *intri_label, const char *extri,
+                      size_t n_extri, const char *extri_label, hfc_camyaml_set **out) {
   *out = NULL;
   int rc = HFC_OK;
   hfc_cvyaml *yi = NULL, *ye = NULL;
@@ -182,8 +189,10 @@ int hfc_camyaml_parse(const char *intri, size_t n_intri, const char *intri_label
   if (!s->cameras) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", intri_label);
   for (size_t i = 0; i < n_names; i++) {
     if (!name_ok(names[i]))
-      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: names[%zu] \"%.60s\" is not a valid camera name "
-                    "(1 to %d of A-Z a-z 0-9 _ -)", intri_label, i, names[i], MAX_NAME);
+      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                    "%s: names[%zu] \"%.60s\" is not a valid camera name "
+                    "(1 to %d of A-Z a-z 0-9 _ -)",
+                    intri_label, i, names[i], MAX_NAME);
     for (size_t j = 0; j < i; j++)
       if (strcmp(names[i], s->cameras[j].name) == 0)
         HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: camera \"%s\" is listed twice in names",
@@ -246,16 +255,19 @@ int hfc_camyaml_check(const hfc_camyaml_set *s, const char *label) {
   HFC_RETURN_ERROR_IF(s->n_cameras == 0, HFC_EINVAL, "%s: no cameras", label);
   for (size_t i = 0; i < s->n_cameras; i++) {
     const hfc_camyaml_camera *c = &s->cameras[i];
-    HFC_RETURN_ERROR_IF(!c->name || !name_ok(c->name), HFC_EINVAL, "%s: camera %zu: name \"%.60s\" "
-                        "is not a valid camera name (1 to %d of A-Z a-z 0-9 _ -)", label, i + 1,
-                        c->name ? c->name : "", MAX_NAME);
+    HFC_RETURN_ERROR_IF(!c->name || !name_ok(c->name), HFC_EINVAL,
+                        "%s: camera %zu: name \"%.60s\" "
+                        "is not a valid camera name (1 to %d of A-Z a-z 0-9 _ -)",
+                        label, i + 1, c->name ? c->name : "", MAX_NAME);
     for (size_t j = 0; j < i; j++)
       HFC_RETURN_ERROR_IF(strcmp(c->name, s->cameras[j].name) == 0, HFC_EINVAL,
                           "%s: camera name \"%s\" is used twice", label, c->name);
     const double *k = &c->K.fx;
     for (int j = 0; j < HFC_INTR_COUNT; j++)
-      HFC_RETURN_ERROR_IF(!isfinite(k[j]), HFC_ERANGE, "%s: camera \"%s\": intrinsics are not "
-                          "finite", label, c->name);
+      HFC_RETURN_ERROR_IF(!isfinite(k[j]), HFC_ERANGE,
+                          "%s: camera \"%s\": intrinsics are not "
+                          "finite",
+                          label, c->name);
     HFC_RETURN_ERROR_IF(!(c->K.fx > 0) || !(c->K.fy > 0), HFC_ERANGE,
                         "%s: camera \"%s\": focal length must be positive", label, c->name);
     HFC_RETURN_ERROR_IF(c->width < 0 || c->height < 0 || (c->width == 0) != (c->height == 0),
@@ -270,8 +282,10 @@ int hfc_camyaml_check(const hfc_camyaml_set *s, const char *label) {
     HFC_RETURN_ERROR_IF(!finite, HFC_ERANGE, "%s: camera \"%s\": pose is not finite", label,
                         c->name);
     double det, e = orthonormality_error(c->R, &det);
-    HFC_RETURN_ERROR_IF(e > 1e-6 || !(det > 0), HFC_ERANGE, "%s: camera \"%s\": R is not a "
-                        "rotation matrix (|R^T R - I| = %.3g, det %.6g)", label, c->name, e, det);
+    HFC_RETURN_ERROR_IF(e > 1e-6 || !(det > 0), HFC_ERANGE,
+                        "%s: camera \"%s\": R is not a "
+                        "rotation matrix (|R^T R - I| = %.3g, det %.6g)",
+                        label, c->name, e, det);
   }
   return HFC_OK;
 }
@@ -451,8 +465,10 @@ int hfc_camyaml_from_colmap(const hfc_colmap_model *m, const hfc_camyaml_conv_op
   qsort(s->cameras, s->n_cameras, sizeof *s->cameras, cmp_cam_name);
   for (size_t i = 1; i < s->n_cameras; i++)
     if (strcmp(s->cameras[i].name, s->cameras[i - 1].name) == 0)
-      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%stwo images map to the camera name \"%s\"; choose "
-                    "another naming", pre, s->cameras[i].name);
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
+                    "%stwo images map to the camera name \"%s\"; choose "
+                    "another naming",
+                    pre, s->cameras[i].name);
   *out = s;
   s = NULL;
 out:
@@ -468,7 +484,8 @@ int hfc_camyaml_to_colmap(const hfc_camyaml_set *s, const hfc_camyaml_conv_opts 
   char pre[4200];
   prefix(pre, sizeof pre, o.label);
   HFC_RETURN_ERROR_IF(strlen(ext) > 32 || strpbrk(ext, " \t\r\n/"), HFC_EINVAL,
-                      "%simage extension \"%.40s\" must be short and contain no space or '/'", pre, ext);
+                      "%simage extension \"%.40s\" must be short and contain no space or '/'", pre,
+                      ext);
   HFC_FORWARD_IF_ERROR(hfc_camyaml_check(s, o.label ? o.label : "camera set"));
   HFC_RETURN_ERROR_IF(s->n_cameras > UINT32_MAX - 1, HFC_ERANGE, "%stoo many cameras", pre);
   hfc_colmap_model *m;

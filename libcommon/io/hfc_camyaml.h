@@ -49,9 +49,8 @@ void hfc_camyaml_free(hfc_camyaml_set *s);
 
 /* Parses the two documents (extri may be NULL: intrinsics only, has_pose = 0). Labels name them
  * in messages, e.g. "calib/intri.yml: camera \"03\": no key dist_03". */
-int hfc_camyaml_parse(const char *intri, size_t n_intri, const char *intri_label,
-                      const char *extri, size_t n_extri, const char *extri_label,
-                      hfc_camyaml_set **out);
+int hfc_camyaml_parse(const char *intri, size_t n_intri, const char *intri_label, const char *extri,
+                      size_t n_extri, const char *extri_label, hfc_camyaml_set **out);
 /* Reads intri_path and (unless NULL) extri_path. */
 int hfc_camyaml_read(const char *intri_path, const char *extri_path, hfc_camyaml_set **out);
 /* Reads dir/intri.yml and dir/extri.yml. */
@@ -79,12 +78,12 @@ typedef enum hfc_camyaml_naming {
 } hfc_camyaml_naming;
 
 typedef struct hfc_camyaml_conv_opts {
-  int naming;                /* hfc_camyaml_naming, COLMAP -> YAML */
-  int no_pixel_shift;        /* 1: copy cx, cy unchanged (as EasyMocap's own scripts do) */
-  int colmap_model;          /* YAML -> COLMAP camera model id; -1: smallest exact */
-  const char *image_ext;     /* YAML -> COLMAP image name = camera name + this (".jpg") */
+  int naming;                        /* hfc_camyaml_naming, COLMAP -> YAML */
+  int no_pixel_shift;                /* 1: copy cx, cy unchanged (as EasyMocap's own scripts do) */
+  int colmap_model;                  /* YAML -> COLMAP camera model id; -1: smallest exact */
+  const char *image_ext;             /* YAML -> COLMAP image name = camera name + this (".jpg") */
   int default_width, default_height; /* YAML -> COLMAP size when H_/W_ are absent; 0: error */
-  const char *label;         /* names the source in messages ("calib/"); NULL: none */
+  const char *label;                 /* names the source in messages ("calib/"); NULL: none */
 } hfc_camyaml_conv_opts;
 
 /* {STEM, 0, -1, ".jpg", 0, 0, NULL} */

@@ -26,9 +26,17 @@ static const char *const FILE_BASE[3] = {"cameras", "images", "points3D"};
 
 /* COLMAP's models this build does not support, so that a message can say "not supported"
  * rather than "unknown". Index = COLMAP model id. */
-static const char *const COLMAP_MODEL_NAMES[] = {
-    "SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "OPENCV_FISHEYE",
-    "FULL_OPENCV", "FOV", "SIMPLE_RADIAL_FISHEYE", "RADIAL_FISHEYE", "THIN_PRISM_FISHEYE"};
+static const char *const COLMAP_MODEL_NAMES[] = {"SIMPLE_PINHOLE",
+                                                 "PINHOLE",
+                                                 "SIMPLE_RADIAL",
+                                                 "RADIAL",
+                                                 "OPENCV",
+                                                 "OPENCV_FISHEYE",
+                                                 "FULL_OPENCV",
+                                                 "FOV",
+                                                 "SIMPLE_RADIAL_FISHEYE",
+                                                 "RADIAL_FISHEYE",
+                                                 "THIN_PRISM_FISHEYE"};
 #define N_COLMAP_MODELS ((int)(sizeof COLMAP_MODEL_NAMES / sizeof COLMAP_MODEL_NAMES[0]))
 #define SUPPORTED_LIST "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV"
 
@@ -100,18 +108,20 @@ typedef struct where {
   const char *label;
   const size_t *lines; /* text: line of element i; binary: byte offset; NULL: in memory */
   int binary;
-  const char *kind;    /* "camera", "image", "point3D" */
+  const char *kind; /* "camera", "image", "point3D" */
   size_t count;
 } where;
 
-typedef struct { char s[4400]; } locbuf;
+typedef struct {
+  char s[4400];
+} locbuf;
 
 static const char *loc(const where *w, size_t i, locbuf *b) {
   if (w->lines && !w->binary)
     snprintf(b->s, sizeof b->s, "%s:%zu", w->label, w->lines[i]);
   else if (w->lines)
-    snprintf(b->s, sizeof b->s, "%s: %s %zu of %zu (byte %zu)", w->label, w->kind, i + 1,
-             w->count, w->lines[i]);
+    snprintf(b->s, sizeof b->s, "%s: %s %zu of %zu (byte %zu)", w->label, w->kind, i + 1, w->count,
+             w->lines[i]);
   else
     snprintf(b->s, sizeof b->s, "%s: %s %zu of %zu", w->label, w->kind, i + 1, w->count);
   return b->s;
@@ -161,8 +171,10 @@ static long find_ent(const id_ent *e, size_t n, uint64_t id) {
   size_t lo = 0, hi = n;
   while (lo < hi) {
     size_t mid = lo + (hi - lo) / 2;
-    if (e[mid].id < id) lo = mid + 1;
-    else hi = mid;
+    if (e[mid].id < id)
+      lo = mid + 1;
+    else
+      hi = mid;
   }
   return lo < n && e[lo].id == id ? (long)e[lo].idx : -1;
 }
@@ -214,9 +226,9 @@ static int check_cameras(const hfc_colmap_model *m, const where *w) {
   id_ent *e = camera_index(m, &d1, &d2);
   HFC_RETURN_ERROR_IF(!e, HFC_ENOMEM, "%s: out of memory", w->label);
   free(e);
-  HFC_RETURN_ERROR_IF(d2 != SIZE_MAX, HFC_EFORMAT, "%s: duplicate camera_id %" PRIu32
-                      " (first at %s)", loc(w, d2, &b), m->cameras[d2].camera_id,
-                      first_at(w, d1, &b2));
+  HFC_RETURN_ERROR_IF(d2 != SIZE_MAX, HFC_EFORMAT,
+                      "%s: duplicate camera_id %" PRIu32 " (first at %s)", loc(w, d2, &b),
+                      m->cameras[d2].camera_id, first_at(w, d1, &b2));
   return HFC_OK;
 }
 
@@ -238,8 +250,10 @@ static int check_images(const hfc_colmap_model *m, const where *w) {
   for (size_t i = 0; i < m->n_images; i++) {
     const hfc_colmap_image *g = &m->images[i];
     if (find_ent(cams, m->n_cameras, g->camera_id) < 0)
-      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: image_id %" PRIu32 " refers to camera_id %" PRIu32
-                    ", which does not exist", loc(w, i, &b), g->image_id, g->camera_id);
+      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                    "%s: image_id %" PRIu32 " refers to camera_id %" PRIu32
+                    ", which does not exist",
+                    loc(w, i, &b), g->image_id, g->camera_id);
     double q[4] = {g->qvec[0], g->qvec[1], g->qvec[2], g->qvec[3]};
     int finite = 1;
     for (int k = 0; k < 4; k++) finite &= isfinite(g->qvec[k]);
@@ -263,9 +277,11 @@ static int check_images(const hfc_colmap_model *m, const where *w) {
         HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: image_id %" PRIu32 ": point2D %zu is not finite",
                       loc(w, i, &b), g->image_id, k);
       if (p->point3d_id < -1)
-        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: image_id %" PRIu32 ": point2D %zu has "
-                      "point3D_id %" PRId64 " (only -1 means none)", loc(w, i, &b), g->image_id,
-                      k, p->point3d_id);
+        HFC_FAIL_GOTO(rc, out, HFC_ERANGE,
+                      "%s: image_id %" PRIu32
+                      ": point2D %zu has "
+                      "point3D_id %" PRId64 " (only -1 means none)",
+                      loc(w, i, &b), g->image_id, k, p->point3d_id);
     }
   }
   im = image_index(m, &d1, &d2);
@@ -313,10 +329,9 @@ static int check_points(const hfc_colmap_model *m, const where *w) {
     if (p->point3d_id < 0)
       HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: point3D_id %" PRId64 " is negative", loc(w, i, &b),
                     p->point3d_id);
-    if (!isfinite(p->xyz[0]) || !isfinite(p->xyz[1]) || !isfinite(p->xyz[2]) ||
-        !isfinite(p->error))
-      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: point3D_id %" PRId64 " is not finite",
-                    loc(w, i, &b), p->point3d_id);
+    if (!isfinite(p->xyz[0]) || !isfinite(p->xyz[1]) || !isfinite(p->xyz[2]) || !isfinite(p->error))
+      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: point3D_id %" PRId64 " is not finite", loc(w, i, &b),
+                    p->point3d_id);
   }
   pts = point_index(m, &d1, &d2);
   if (!pts) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", w->label);
@@ -336,24 +351,30 @@ static int check_points(const hfc_colmap_model *m, const where *w) {
       const hfc_colmap_track_elem *t = &p->track[k];
       long gi = find_ent(ims, m->n_images, t->image_id);
       if (gi < 0)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: point3D_id %" PRId64 ": track refers to "
-                      "image_id %" PRIu32 ", which does not exist", loc(w, i, &b), p->point3d_id,
-                      t->image_id);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                      "%s: point3D_id %" PRId64
+                      ": track refers to "
+                      "image_id %" PRIu32 ", which does not exist",
+                      loc(w, i, &b), p->point3d_id, t->image_id);
       const hfc_colmap_image *g = &m->images[gi];
       if (t->point2d_idx >= g->n_points2d)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: point3D_id %" PRId64 ": track refers to "
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                      "%s: point3D_id %" PRId64
+                      ": track refers to "
                       "point2D %" PRIu32 " of image_id %" PRIu32 ", which has %zu 2D points",
                       loc(w, i, &b), p->point3d_id, t->point2d_idx, t->image_id, g->n_points2d);
       if (g->points2d[t->point2d_idx].point3d_id != p->point3d_id)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: point3D_id %" PRId64 ": track lists "
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                      "%s: point3D_id %" PRId64
+                      ": track lists "
                       "(%" PRIu32 ", %" PRIu32 "), but that 2D point refers to point3D_id %" PRId64,
                       loc(w, i, &b), p->point3d_id, t->image_id, t->point2d_idx,
                       g->points2d[t->point2d_idx].point3d_id);
       unsigned char *s = &seen[offset[gi] + t->point2d_idx];
       if (*s)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: point3D_id %" PRId64 ": track lists (%" PRIu32
-                      ", %" PRIu32 ") twice", loc(w, i, &b), p->point3d_id, t->image_id,
-                      t->point2d_idx);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                      "%s: point3D_id %" PRId64 ": track lists (%" PRIu32 ", %" PRIu32 ") twice",
+                      loc(w, i, &b), p->point3d_id, t->image_id, t->point2d_idx);
       *s = 1;
     }
   }
@@ -364,11 +385,15 @@ static int check_points(const hfc_colmap_model *m, const where *w) {
       if (id < 0 || seen[offset[gi] + k]) continue;
       long pi = find_ent(pts, m->n_points3d, (uint64_t)id);
       if (pi < 0)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: no point3D_id %" PRId64 ", which point2D %zu "
-                      "of image_id %" PRIu32 " refers to", w->label, id, k, g->image_id);
-      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: point3D_id %" PRId64 ": track lacks (%" PRIu32
-                    ", %zu), whose 2D point refers to it", loc(w, (size_t)pi, &b), id,
-                    g->image_id, k);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                      "%s: no point3D_id %" PRId64
+                      ", which point2D %zu "
+                      "of image_id %" PRIu32 " refers to",
+                      w->label, id, k, g->image_id);
+      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                    "%s: point3D_id %" PRId64 ": track lacks (%" PRIu32
+                    ", %zu), whose 2D point refers to it",
+                    loc(w, (size_t)pi, &b), id, g->image_id, k);
     }
   }
 out:
@@ -410,9 +435,8 @@ static int lex_line(lexer *L) {
   size_t len = nl ? (size_t)(nl - s) : rest;
   L->pos += len + (nl ? 1 : 0);
   L->line_no++;
-  HFC_RETURN_ERROR_IF(len > HFC_COLMAP_MAX_LINE, HFC_EFORMAT,
-                      "%s:%zu: line longer than %zu bytes", L->label, L->line_no,
-                      HFC_COLMAP_MAX_LINE);
+  HFC_RETURN_ERROR_IF(len > HFC_COLMAP_MAX_LINE, HFC_EFORMAT, "%s:%zu: line longer than %zu bytes",
+                      L->label, L->line_no, HFC_COLMAP_MAX_LINE);
   HFC_RETURN_ERROR_IF(memchr(s, '\0', len), HFC_EFORMAT, "%s:%zu: NUL byte in a text file",
                       L->label, L->line_no);
   L->cur = s;
@@ -456,8 +480,8 @@ static size_t count_tokens(const lexer *L) {
 #define TOKARG(t, n) (int)((n) > 40 ? 40 : (n)), (t), ((n) > 40 ? "..." : "")
 
 static int lex_need(lexer *L, const char *what, const char **t, size_t *n) {
-  HFC_RETURN_ERROR_IF(!lex_token(L, t, n), HFC_EFORMAT, "%s:%zu: missing %s", L->label,
-                      L->line_no, what);
+  HFC_RETURN_ERROR_IF(!lex_token(L, t, n), HFC_EFORMAT, "%s:%zu: missing %s", L->label, L->line_no,
+                      what);
   return HFC_OK;
 }
 
@@ -472,10 +496,10 @@ static int lex_double(lexer *L, const char *what, double *out) {
   tmp[n] = '\0';
   char *e;
   double v = strtod_l(tmp, &e, L->c_locale);
-  HFC_RETURN_ERROR_IF(e != tmp + n || n == 0, HFC_EFORMAT, "%s:%zu: %s: " TOKFMT
-                      " is not a number", L->label, L->line_no, what, TOKARG(t, n));
-  HFC_RETURN_ERROR_IF(!isfinite(v), HFC_ERANGE, "%s:%zu: %s: " TOKFMT
-                      " is not a finite number", L->label, L->line_no, what, TOKARG(t, n));
+  HFC_RETURN_ERROR_IF(e != tmp + n || n == 0, HFC_EFORMAT, "%s:%zu: %s: " TOKFMT " is not a number",
+                      L->label, L->line_no, what, TOKARG(t, n));
+  HFC_RETURN_ERROR_IF(!isfinite(v), HFC_ERANGE, "%s:%zu: %s: " TOKFMT " is not a finite number",
+                      L->label, L->line_no, what, TOKARG(t, n));
   *out = v;
   return HFC_OK;
 }
@@ -494,19 +518,22 @@ static int lex_int(lexer *L, const char *what, int64_t lo, uint64_t hi, int64_t 
   }
   uint64_t v = 0;
   int overflow = 0;
-  HFC_RETURN_ERROR_IF(i >= n, HFC_EFORMAT, "%s:%zu: %s: " TOKFMT " is not an integer",
-                      L->label, L->line_no, what, TOKARG(t, n));
+  HFC_RETURN_ERROR_IF(i >= n, HFC_EFORMAT, "%s:%zu: %s: " TOKFMT " is not an integer", L->label,
+                      L->line_no, what, TOKARG(t, n));
   for (; i < n; i++) {
     HFC_RETURN_ERROR_IF(t[i] < '0' || t[i] > '9', HFC_EFORMAT,
                         "%s:%zu: %s: " TOKFMT " is not an integer", L->label, L->line_no, what,
                         TOKARG(t, n));
     unsigned d = (unsigned)(t[i] - '0');
-    if (v > (UINT64_MAX - d) / 10) overflow = 1;
-    else v = v * 10 + d;
+    if (v > (UINT64_MAX - d) / 10)
+      overflow = 1;
+    else
+      v = v * 10 + d;
   }
-  int out_of_range = overflow || (!neg && v > hi) || (neg && (lo >= 0 || v > (uint64_t)(-(lo + 1)) + 1));
-  HFC_RETURN_ERROR_IF(out_of_range, HFC_ERANGE, "%s:%zu: %s: " TOKFMT " is out of range",
-                      L->label, L->line_no, what, TOKARG(t, n));
+  int out_of_range =
+      overflow || (!neg && v > hi) || (neg && (lo >= 0 || v > (uint64_t)(-(lo + 1)) + 1));
+  HFC_RETURN_ERROR_IF(out_of_range, HFC_ERANGE, "%s:%zu: %s: " TOKFMT " is out of range", L->label,
+                      L->line_no, what, TOKARG(t, n));
   if (u_out) *u_out = v;
   if (s_out) *s_out = neg ? (v == 0 ? 0 : -(int64_t)(v - 1) - 1) : (int64_t)v;
   return HFC_OK;
@@ -531,7 +558,8 @@ static int model_by_name(lexer *L, const char *t, size_t n, int *model_id) {
     for (int i = 0; i < N_COLMAP_MODELS; i++)
       HFC_RETURN_ERROR_IF(strcmp(name, COLMAP_MODEL_NAMES[i]) == 0, HFC_EUNSUPPORTED,
                           "%s:%zu: camera model %s is not supported (supported: " SUPPORTED_LIST
-                          ")", L->label, L->line_no, name);
+                          ")",
+                          L->label, L->line_no, name);
   }
   return hfc_error_set(HFC_EFORMAT, "%s:%zu: unknown camera model " TOKFMT, L->label, L->line_no,
                        TOKARG(t, n));
@@ -592,9 +620,10 @@ static int parse_images_text(hfc_colmap_model *m, lexer *L, size_t **lines) {
     if (!g->name) return HFC_ENOMEM;
     memcpy(g->name, t, n);
     g->name[n] = '\0';
-    HFC_RETURN_ERROR_IF(lex_token(L, &t, &n), HFC_EFORMAT, "%s:%zu: unexpected " TOKFMT
-                        " after NAME (image names cannot contain spaces)", L->label, L->line_no,
-                        TOKARG(t, n));
+    HFC_RETURN_ERROR_IF(lex_token(L, &t, &n), HFC_EFORMAT,
+                        "%s:%zu: unexpected " TOKFMT
+                        " after NAME (image names cannot contain spaces)",
+                        L->label, L->line_no, TOKARG(t, n));
     /* COLMAP reads the next line as the 2D points whatever it holds; at the end of the file it
      * means none. */
     int got = lex_line(L);
@@ -604,9 +633,11 @@ static int parse_images_text(hfc_colmap_model *m, lexer *L, size_t **lines) {
       break;
     }
     size_t nt = count_tokens(L);
-    HFC_RETURN_ERROR_IF(nt % 3, HFC_EFORMAT, "%s:%zu: POINTS2D: %zu values are not (X, Y, "
+    HFC_RETURN_ERROR_IF(nt % 3, HFC_EFORMAT,
+                        "%s:%zu: POINTS2D: %zu values are not (X, Y, "
                         "POINT3D_ID) triples (each image line is followed by a line, possibly "
-                        "empty, of 2D points)", L->label, L->line_no, nt);
+                        "empty, of 2D points)",
+                        L->label, L->line_no, nt);
     g->n_points2d = nt / 3;
     g->points2d = hfc_malloc_array(g->n_points2d, sizeof *g->points2d);
     if (!g->points2d) return HFC_ENOMEM;
@@ -641,8 +672,10 @@ static int parse_points_text(hfc_colmap_model *m, lexer *L, size_t **lines) {
     }
     HFC_FORWARD_IF_ERROR(lex_double(L, "ERROR", &p->error));
     size_t nt = count_tokens(L);
-    HFC_RETURN_ERROR_IF(nt % 2, HFC_EFORMAT, "%s:%zu: TRACK: %zu values are not (IMAGE_ID, "
-                        "POINT2D_IDX) pairs", L->label, L->line_no, nt);
+    HFC_RETURN_ERROR_IF(nt % 2, HFC_EFORMAT,
+                        "%s:%zu: TRACK: %zu values are not (IMAGE_ID, "
+                        "POINT2D_IDX) pairs",
+                        L->label, L->line_no, nt);
     p->track_length = nt / 2;
     p->track = hfc_malloc_array(p->track_length, sizeof *p->track);
     if (!p->track) return HFC_ENOMEM;
@@ -688,8 +721,8 @@ static int need(const cursor *c, uint64_t count, size_t each, const char *ctx, c
 }
 
 static int check_trailing(const cursor *c, const char *kind) {
-  HFC_RETURN_ERROR_IF(left(c), HFC_EFORMAT, "%s: %zu unexpected bytes after the last %s",
-                      c->label, left(c), kind);
+  HFC_RETURN_ERROR_IF(left(c), HFC_EFORMAT, "%s: %zu unexpected bytes after the last %s", c->label,
+                      left(c), kind);
   return HFC_OK;
 }
 
@@ -713,8 +746,8 @@ static int parse_cameras_binary(hfc_colmap_model *m, cursor *c, size_t **lines) 
     int np = hfc_camera_model_n_params(model_id);
     if (np < 0) {
       HFC_RETURN_ERROR_IF(model_id >= 0 && model_id < N_COLMAP_MODELS, HFC_EUNSUPPORTED,
-                          "%s: %scamera model %s is not supported (supported: " SUPPORTED_LIST
-                          ")", c->label, ctx, COLMAP_MODEL_NAMES[model_id]);
+                          "%s: %scamera model %s is not supported (supported: " SUPPORTED_LIST ")",
+                          c->label, ctx, COLMAP_MODEL_NAMES[model_id]);
       return hfc_error_set(HFC_EFORMAT, "%s: %sunknown camera model id %" PRId32, c->label, ctx,
                            model_id);
     }
@@ -795,8 +828,8 @@ static int parse_points_binary(hfc_colmap_model *m, cursor *c, size_t **lines) {
     hfc_colmap_point3d *p = &m->points3d[i];
     m->n_points3d = i + 1;
     uint64_t id = rd_u64(c);
-    HFC_RETURN_ERROR_IF(id > INT64_MAX, HFC_ERANGE, "%s: %spoint3D_id %" PRIu64
-                        " is out of range", c->label, ctx, id);
+    HFC_RETURN_ERROR_IF(id > INT64_MAX, HFC_ERANGE, "%s: %spoint3D_id %" PRIu64 " is out of range",
+                        c->label, ctx, id);
     p->point3d_id = (int64_t)id;
     for (int k = 0; k < 3; k++) p->xyz[k] = rd_f64(c);
     for (int k = 0; k < 3; k++) p->rgb[k] = c->p[c->pos++];
@@ -818,13 +851,13 @@ static int parse_points_binary(hfc_colmap_model *m, cursor *c, size_t **lines) {
 
 int hfc_colmap_parse(hfc_colmap_model *m, hfc_colmap_file which, hfc_colmap_type type,
                      const void *buf, size_t n, const char *label) {
-  HFC_RETURN_ERROR_IF(which > HFC_COLMAP_POINTS3D || (type != HFC_COLMAP_TEXT &&
-                                                      type != HFC_COLMAP_BINARY),
-                      HFC_EINVAL, "%s: bad file kind or type", label);
-  size_t have = which == HFC_COLMAP_CAMERAS ? m->n_cameras
-                : which == HFC_COLMAP_IMAGES ? m->n_images : m->n_points3d;
-  HFC_RETURN_ERROR_IF(have, HFC_EINVAL, "%s: the model already holds %s", label,
-                      FILE_BASE[which]);
+  HFC_RETURN_ERROR_IF(
+      which > HFC_COLMAP_POINTS3D || (type != HFC_COLMAP_TEXT && type != HFC_COLMAP_BINARY),
+      HFC_EINVAL, "%s: bad file kind or type", label);
+  size_t have = which == HFC_COLMAP_CAMERAS  ? m->n_cameras
+                : which == HFC_COLMAP_IMAGES ? m->n_images
+                                             : m->n_points3d;
+  HFC_RETURN_ERROR_IF(have, HFC_EINVAL, "%s: the model already holds %s", label, FILE_BASE[which]);
   HFC_RETURN_ERROR_IF(which < HFC_COLMAP_POINTS3D && m->n_points3d, HFC_EINVAL,
                       "%s: parse cameras, images and points3D in this order", label);
   HFC_RETURN_ERROR_IF(which == HFC_COLMAP_CAMERAS && m->n_images, HFC_EINVAL,
@@ -835,31 +868,44 @@ int hfc_colmap_parse(hfc_colmap_model *m, hfc_colmap_file which, hfc_colmap_type
   if (type == HFC_COLMAP_TEXT) {
     lexer L = {buf, n, 0, label, 0, NULL, NULL, newlocale(LC_ALL_MASK, "C", (locale_t)0)};
     if (!L.c_locale) return hfc_error_set(HFC_ENOMEM, "%s: cannot create the C locale", label);
-    if (which == HFC_COLMAP_CAMERAS) rc = parse_cameras_text(m, &L, &lines);
-    else if (which == HFC_COLMAP_IMAGES) rc = parse_images_text(m, &L, &lines);
-    else rc = parse_points_text(m, &L, &lines);
+    if (which == HFC_COLMAP_CAMERAS)
+      rc = parse_cameras_text(m, &L, &lines);
+    else if (which == HFC_COLMAP_IMAGES)
+      rc = parse_images_text(m, &L, &lines);
+    else
+      rc = parse_points_text(m, &L, &lines);
     freelocale(L.c_locale);
   } else {
     cursor c = {buf, n, 0, label};
-    if (which == HFC_COLMAP_CAMERAS) rc = parse_cameras_binary(m, &c, &lines);
-    else if (which == HFC_COLMAP_IMAGES) rc = parse_images_binary(m, &c, &lines);
-    else rc = parse_points_binary(m, &c, &lines);
+    if (which == HFC_COLMAP_CAMERAS)
+      rc = parse_cameras_binary(m, &c, &lines);
+    else if (which == HFC_COLMAP_IMAGES)
+      rc = parse_images_binary(m, &c, &lines);
+    else
+      rc = parse_points_binary(m, &c, &lines);
   }
   if (rc == HFC_ENOMEM && hfc_error_code() != HFC_ENOMEM)
     hfc_error_set(HFC_ENOMEM, "%s: out of memory", label);
   if (rc >= 0) {
-    size_t count = which == HFC_COLMAP_CAMERAS ? m->n_cameras
-                   : which == HFC_COLMAP_IMAGES ? m->n_images : m->n_points3d;
+    size_t count = which == HFC_COLMAP_CAMERAS  ? m->n_cameras
+                   : which == HFC_COLMAP_IMAGES ? m->n_images
+                                                : m->n_points3d;
     where w = {label, lines, type == HFC_COLMAP_BINARY, KIND[which], count};
-    if (which == HFC_COLMAP_CAMERAS) rc = check_cameras(m, &w);
-    else if (which == HFC_COLMAP_IMAGES) rc = check_images(m, &w);
-    else rc = check_points(m, &w);
+    if (which == HFC_COLMAP_CAMERAS)
+      rc = check_cameras(m, &w);
+    else if (which == HFC_COLMAP_IMAGES)
+      rc = check_images(m, &w);
+    else
+      rc = check_points(m, &w);
   }
   free(lines);
   if (rc < 0) {
-    if (which == HFC_COLMAP_CAMERAS) clear_cameras(m);
-    else if (which == HFC_COLMAP_IMAGES) clear_images(m);
-    else clear_points(m);
+    if (which == HFC_COLMAP_CAMERAS)
+      clear_cameras(m);
+    else if (which == HFC_COLMAP_IMAGES)
+      clear_images(m);
+    else
+      clear_points(m);
     return rc;
   }
   return HFC_OK;
@@ -890,10 +936,10 @@ int hfc_colmap_detect(const char *dir) {
   if (txt == 3) return HFC_COLMAP_TEXT;
   if (!hfc_path_exists(dir)) return hfc_error_set(HFC_ENOENT, "%s: no such folder", dir);
   /* Name what is missing from the set that was started. */
-  if (txt > 0) return hfc_error_set(HFC_ENOENT, "%s: incomplete COLMAP model: no %s.txt", dir,
-                                    FILE_BASE[txt]);
-  if (bin > 0) return hfc_error_set(HFC_ENOENT, "%s: incomplete COLMAP model: no %s.bin", dir,
-                                    FILE_BASE[bin]);
+  if (txt > 0)
+    return hfc_error_set(HFC_ENOENT, "%s: incomplete COLMAP model: no %s.txt", dir, FILE_BASE[txt]);
+  if (bin > 0)
+    return hfc_error_set(HFC_ENOENT, "%s: incomplete COLMAP model: no %s.bin", dir, FILE_BASE[bin]);
   return hfc_error_set(HFC_ENOENT, "%s: not a COLMAP model (no cameras.txt or cameras.bin)", dir);
 }
 
@@ -952,8 +998,7 @@ static int serialize_binary(const hfc_colmap_model *m, hfc_colmap_file which, ch
     for (size_t i = 0; i < m->n_points3d; i++) n += 51 + 8 * m->points3d[i].track_length;
   }
   uint8_t *buf = hfc_malloc_array(n, 1), *p = buf;
-  HFC_RETURN_ERROR_IF(!buf, HFC_ENOMEM, "out of memory for a %zu-byte %s.bin", n,
-                      FILE_BASE[which]);
+  HFC_RETURN_ERROR_IF(!buf, HFC_ENOMEM, "out of memory for a %zu-byte %s.bin", n, FILE_BASE[which]);
   if (which == HFC_COLMAP_CAMERAS) {
     put_le(&p, m->n_cameras, 8);
     for (size_t i = 0; i < m->n_cameras; i++) {
@@ -1005,9 +1050,11 @@ static int serialize_binary(const hfc_colmap_model *m, hfc_colmap_file which, ch
 
 static void write_text(FILE *f, const hfc_colmap_model *m, hfc_colmap_file which) {
   if (which == HFC_COLMAP_CAMERAS) {
-    fprintf(f, "# Camera list with one line of data per camera:\n"
-               "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
-               "# Number of cameras: %zu\n", m->n_cameras);
+    fprintf(f,
+            "# Camera list with one line of data per camera:\n"
+            "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+            "# Number of cameras: %zu\n",
+            m->n_cameras);
     for (size_t i = 0; i < m->n_cameras; i++) {
       const hfc_colmap_camera *c = &m->cameras[i];
       fprintf(f, "%" PRIu32 " %s %d %d", c->camera_id, hfc_camera_model_name(c->cam.model_id),
@@ -1021,16 +1068,17 @@ static void write_text(FILE *f, const hfc_colmap_model *m, hfc_colmap_file which
     for (size_t i = 0; i < m->n_images; i++)
       for (size_t k = 0; k < m->images[i].n_points2d; k++)
         obs += m->images[i].points2d[k].point3d_id >= 0;
-    fprintf(f, "# Image list with two lines of data per image:\n"
-               "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
-               "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
-               "# Number of images: %zu, mean observations per image: %.17g\n",
+    fprintf(f,
+            "# Image list with two lines of data per image:\n"
+            "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
+            "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+            "# Number of images: %zu, mean observations per image: %.17g\n",
             m->n_images, m->n_images ? (double)obs / (double)m->n_images : 0.0);
     for (size_t i = 0; i < m->n_images; i++) {
       const hfc_colmap_image *g = &m->images[i];
       fprintf(f, "%" PRIu32 " %.17g %.17g %.17g %.17g %.17g %.17g %.17g %" PRIu32 " %s\n",
-              g->image_id, g->qvec[0], g->qvec[1], g->qvec[2], g->qvec[3], g->tvec[0],
-              g->tvec[1], g->tvec[2], g->camera_id, g->name);
+              g->image_id, g->qvec[0], g->qvec[1], g->qvec[2], g->qvec[3], g->tvec[0], g->tvec[1],
+              g->tvec[2], g->camera_id, g->name);
       for (size_t k = 0; k < g->n_points2d; k++)
         fprintf(f, "%s%.17g %.17g %" PRId64, k ? " " : "", g->points2d[k].x, g->points2d[k].y,
                 g->points2d[k].point3d_id);
@@ -1039,9 +1087,10 @@ static void write_text(FILE *f, const hfc_colmap_model *m, hfc_colmap_file which
   } else {
     size_t tl = 0;
     for (size_t i = 0; i < m->n_points3d; i++) tl += m->points3d[i].track_length;
-    fprintf(f, "# 3D point list with one line of data per point:\n"
-               "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
-               "# Number of points: %zu, mean track length: %.17g\n",
+    fprintf(f,
+            "# 3D point list with one line of data per point:\n"
+            "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
+            "# Number of points: %zu, mean track length: %.17g\n",
             m->n_points3d, m->n_points3d ? (double)tl / (double)m->n_points3d : 0.0);
     for (size_t i = 0; i < m->n_points3d; i++) {
       const hfc_colmap_point3d *p = &m->points3d[i];
@@ -1087,8 +1136,8 @@ int hfc_colmap_serialize(const hfc_colmap_model *m, hfc_colmap_file which, hfc_c
                       (int)which);
   /* The writers index params by model and print names: refuse what check would refuse. */
   for (size_t i = 0; which == HFC_COLMAP_CAMERAS && i < m->n_cameras; i++)
-    HFC_RETURN_ERROR_IF(hfc_camera_model_n_params(m->cameras[i].cam.model_id) < 0,
-                        HFC_EUNSUPPORTED, "camera %zu: unsupported camera model id %d", i + 1,
+    HFC_RETURN_ERROR_IF(hfc_camera_model_n_params(m->cameras[i].cam.model_id) < 0, HFC_EUNSUPPORTED,
+                        "camera %zu: unsupported camera model id %d", i + 1,
                         (int)m->cameras[i].cam.model_id);
   for (size_t i = 0; which == HFC_COLMAP_IMAGES && i < m->n_images; i++)
     HFC_RETURN_ERROR_IF(!m->images[i].name, HFC_EINVAL, "image %zu: no name", i + 1);

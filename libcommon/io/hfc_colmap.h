@@ -9,8 +9,8 @@
  * and each 2D point with a point3D_id is in that point's track). Messages name the file and the
  * line (text) or the element (binary):
  *   "sparse/cameras.txt:3: PINHOLE needs 4 parameters, got 3"
- *   "sparse/images.bin: image 2 of 5 (byte 213): truncated: 1000 2D points need 24000 bytes, 17 left"
- * Text numbers are read and written in the C locale whatever the process locale is; writing
+ *   "sparse/images.bin: image 2 of 5 (byte 213): truncated: 1000 2D points need 24000 bytes, 17
+ * left" Text numbers are read and written in the C locale whatever the process locale is; writing
  * uses %.17g, so text round-trips bit-exactly. Quaternions are kept as stored (not renormalised).
  *
  * Supported camera models: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV
@@ -38,10 +38,10 @@ typedef struct hfc_colmap_point2d {
 
 typedef struct hfc_colmap_image {
   uint32_t image_id;
-  double qvec[4];        /* qw, qx, qy, qz: world-to-camera rotation, as stored */
-  double tvec[3];        /* x_cam = R(qvec) x_world + tvec */
+  double qvec[4]; /* qw, qx, qy, qz: world-to-camera rotation, as stored */
+  double tvec[3]; /* x_cam = R(qvec) x_world + tvec */
   uint32_t camera_id;
-  char *name;            /* owned; relative image path, no whitespace */
+  char *name; /* owned; relative image path, no whitespace */
   size_t n_points2d;
   hfc_colmap_point2d *points2d; /* owned, n_points2d entries (point2D_idx indexes this) */
 } hfc_colmap_image;
@@ -52,10 +52,10 @@ typedef struct hfc_colmap_track_elem {
 } hfc_colmap_track_elem;
 
 typedef struct hfc_colmap_point3d {
-  int64_t point3d_id;    /* >= 0 (COLMAP's uint64 point3D_t; ids past INT64_MAX are refused) */
+  int64_t point3d_id; /* >= 0 (COLMAP's uint64 point3D_t; ids past INT64_MAX are refused) */
   double xyz[3];
   uint8_t rgb[3];
-  double error;          /* mean reprojection error in px; COLMAP writes -1 when unknown */
+  double error; /* mean reprojection error in px; COLMAP writes -1 when unknown */
   size_t track_length;
   hfc_colmap_track_elem *track; /* owned, track_length entries */
 } hfc_colmap_point3d;

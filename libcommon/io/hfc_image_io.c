@@ -36,11 +36,16 @@ static file_kind kind_of(const char *path) {
 
 static const char *kind_name(file_kind k) {
   switch (k) {
-    case KIND_PNG: return "PNG";
-    case KIND_JPEG: return "JPEG";
-    case KIND_EXR: return "EXR";
-    case KIND_TIFF: return "TIFF";
-    case KIND_OTHER: break;
+    case KIND_PNG:
+      return "PNG";
+    case KIND_JPEG:
+      return "JPEG";
+    case KIND_EXR:
+      return "EXR";
+    case KIND_TIFF:
+      return "TIFF";
+    case KIND_OTHER:
+      break;
   }
   return "image";
 }
@@ -49,13 +54,17 @@ static int magic_ok(file_kind k, const uint8_t *b, size_t n) {
   static const uint8_t png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   static const uint8_t exr[4] = {0x76, 0x2f, 0x31, 0x01};
   switch (k) {
-    case KIND_PNG: return n >= 8 && !memcmp(b, png, 8);
-    case KIND_JPEG: return n >= 3 && b[0] == 0xff && b[1] == 0xd8 && b[2] == 0xff;
-    case KIND_EXR: return n >= 4 && !memcmp(b, exr, 4);
+    case KIND_PNG:
+      return n >= 8 && !memcmp(b, png, 8);
+    case KIND_JPEG:
+      return n >= 3 && b[0] == 0xff && b[1] == 0xd8 && b[2] == 0xff;
+    case KIND_EXR:
+      return n >= 4 && !memcmp(b, exr, 4);
     case KIND_TIFF: /* classic TIFF (42) and BigTIFF (43), either byte order */
       return n >= 4 && ((b[0] == 'I' && b[1] == 'I' && (b[2] == 42 || b[2] == 43) && b[3] == 0) ||
                         (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && (b[3] == 42 || b[3] == 43)));
-    case KIND_OTHER: return 1;
+    case KIND_OTHER:
+      return 1;
   }
   return 1;
 }
@@ -115,9 +124,7 @@ out:
   return rc;
 }
 
-int hfc_image_read(const char *path, hfc_image **out) {
-  return read_file(path, out);
-}
+int hfc_image_read(const char *path, hfc_image **out) { return read_file(path, out); }
 
 int hfc_image_read_as(const char *path, hfc_pixel_type type, int channels, hfc_image **out) {
   *out = NULL;
@@ -156,10 +163,18 @@ static void copy_sample(void *drow, size_t di, const void *srow, size_t si, size
 
 static void store_opaque(void *row, size_t i, hfc_pixel_type t) {
   switch (t) {
-    case HFC_PIXEL_U8: ((uint8_t *)row)[i] = 255; break;
-    case HFC_PIXEL_U16: ((uint16_t *)row)[i] = 65535; break;
-    case HFC_PIXEL_F16: ((uint16_t *)row)[i] = 0x3c00; break; /* 1.0 */
-    case HFC_PIXEL_F32: ((float *)row)[i] = 1.0f; break;
+    case HFC_PIXEL_U8:
+      ((uint8_t *)row)[i] = 255;
+      break;
+    case HFC_PIXEL_U16:
+      ((uint16_t *)row)[i] = 65535;
+      break;
+    case HFC_PIXEL_F16:
+      ((uint16_t *)row)[i] = 0x3c00;
+      break; /* 1.0 */
+    case HFC_PIXEL_F32:
+      ((float *)row)[i] = 1.0f;
+      break;
   }
 }
 
@@ -177,8 +192,8 @@ static void luma_row_u8(uint8_t *d, int dc, const uint8_t *s, int sc, int32_t w)
 
 int hfc_image_convert_channels(const hfc_image *src, int channels, hfc_image **out) {
   *out = NULL;
-  HFC_RETURN_ERROR_IF(channels < 1 || channels > 4, HFC_EINVAL,
-                      "%d channels requested (1 to 4)", channels);
+  HFC_RETURN_ERROR_IF(channels < 1 || channels > 4, HFC_EINVAL, "%d channels requested (1 to 4)",
+                      channels);
   if (channels == src->channels) return hfc_image_clone(src, out);
   hfc_image *dst;
   HFC_FORWARD_IF_ERROR(hfc_image_create(src->width, src->height, channels, src->type, &dst));
@@ -246,13 +261,17 @@ static int check_image(const char *path, const hfc_image *img) {
 /* The sample type a format stores for an image of type t. */
 static hfc_pixel_type stored_type(file_kind k, hfc_pixel_type t, int exr_half) {
   switch (k) {
-    case KIND_JPEG: return HFC_PIXEL_U8;
-    case KIND_PNG: return (t == HFC_PIXEL_U8 || t == HFC_PIXEL_U16) ? t : HFC_PIXEL_U16;
+    case KIND_JPEG:
+      return HFC_PIXEL_U8;
+    case KIND_PNG:
+      return (t == HFC_PIXEL_U8 || t == HFC_PIXEL_U16) ? t : HFC_PIXEL_U16;
     case KIND_EXR:
       if (exr_half) return HFC_PIXEL_F16;
       return t == HFC_PIXEL_F16 ? HFC_PIXEL_F16 : HFC_PIXEL_F32;
-    case KIND_TIFF: return t == HFC_PIXEL_F16 ? HFC_PIXEL_F32 : t; /* half TIFF is unportable */
-    case KIND_OTHER: break;
+    case KIND_TIFF:
+      return t == HFC_PIXEL_F16 ? HFC_PIXEL_F32 : t; /* half TIFF is unportable */
+    case KIND_OTHER:
+      break;
   }
   return t; /* OIIO converts to what the format holds */
 }

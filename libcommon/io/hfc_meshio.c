@@ -24,8 +24,10 @@ hfc_mesh_format hfc_mesh_format_from_path(const char *path) {
 int hfc_mesh_read(const char *path, hfc_mesh **out) {
   *out = NULL;
   switch (hfc_mesh_format_from_path(path)) {
-    case HFC_MESH_FORMAT_PLY: return hfc_ply_read(path, out);
-    case HFC_MESH_FORMAT_OBJ: return hfc_obj_read(path, out);
+    case HFC_MESH_FORMAT_PLY:
+      return hfc_ply_read(path, out);
+    case HFC_MESH_FORMAT_OBJ:
+      return hfc_obj_read(path, out);
     default:
       return hfc_error_set(HFC_EUNSUPPORTED, "%s: unknown mesh format (expected .ply or .obj)",
                            path);
@@ -37,7 +39,8 @@ int hfc_mesh_write(const char *path, const hfc_mesh *m, const hfc_mesh_write_opt
   switch (hfc_mesh_format_from_path(path)) {
     case HFC_MESH_FORMAT_PLY:
       return hfc_ply_write(path, m, o.ply_ascii ? HFC_PLY_ASCII : HFC_PLY_BINARY_LE);
-    case HFC_MESH_FORMAT_OBJ: return hfc_obj_write(path, m);
+    case HFC_MESH_FORMAT_OBJ:
+      return hfc_obj_write(path, m);
     default:
       return hfc_error_set(HFC_EUNSUPPORTED, "%s: unknown mesh format (expected .ply or .obj)",
                            path);

@@ -37,9 +37,9 @@ static int vec_reserve(vec *v, size_t more, size_t elem) {
 typedef struct obj_parser {
   const char *label;
   size_t line;
-  vec pos, col, tex, nrm;       /* float x3, uint8 x4, float x2, float x3 */
-  vec offsets, fv, ftc, fnrm;   /* uint32 */
-  vec face_groups;              /* uint32 */
+  vec pos, col, tex, nrm;     /* float x3, uint8 x4, float x2, float x3 */
+  vec offsets, fv, ftc, fnrm; /* uint32 */
+  vec face_groups;            /* uint32 */
   int have_col, have_ftc, have_fnrm;
   /* Groups: names in order, plus an open-addressing table of indices + 1 (0 = empty). */
   char **names;
@@ -61,7 +61,6 @@ __attribute__((format(printf, 3, 4))) static int fail(const obj_parser *P, int c
   va_end(ap);
   return hfc_error_set(code, "%s:%zu: %s", P->label, P->line, msg);
 }
-
 
 static int is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
@@ -188,7 +187,8 @@ static int stmt_vt(obj_parser *P, const char *s, const char *e) {
   if (k < 1) return fail(P, HFC_EFORMAT, "'vt' needs 1 to 3 numbers, found none");
   if (!finite_float(v[0]) || !finite_float(v[1]))
     return fail(P, HFC_ERANGE, "texture coordinate %zu is not finite", P->tex.n);
-  if (P->tex.n >= HFC_MESH_MAX_COUNT) return fail(P, HFC_EUNSUPPORTED, "too many texture coordinates");
+  if (P->tex.n >= HFC_MESH_MAX_COUNT)
+    return fail(P, HFC_EUNSUPPORTED, "too many texture coordinates");
   HFC_FORWARD_IF_ERROR(vec_reserve(&P->tex, 1, 2 * sizeof(float)));
   float *t = (float *)P->tex.data + 2 * P->tex.n++;
   t[0] = (float)v[0];
@@ -219,7 +219,8 @@ static int resolve(obj_parser *P, const char *w, size_t wl, size_t n, const char
     return fail(P, HFC_EFORMAT, "bad %s index '%s'", what, hfc__show_token(w, wl, tmp));
   int64_t r = i > 0 ? i - 1 : (int64_t)n + i;
   if (i == 0 || r < 0 || r >= (int64_t)n)
-    return fail(P, HFC_ERANGE, "%s index %lld out of range (%zu %s)", what, (long long)i, n, plural);
+    return fail(P, HFC_ERANGE, "%s index %lld out of range (%zu %s)", what, (long long)i, n,
+                plural);
   *out = (uint32_t)r;
   return HFC_OK;
 }
@@ -250,14 +251,14 @@ static int stmt_f(obj_parser *P, const char *s, const char *e) {
     size_t lt = s1 ? (size_t)((s2 ? s2 : w + wl) - pt) : 0;
     const char *pn = s2 ? s2 + 1 : NULL;
     size_t ln = s2 ? (size_t)(w + wl - pn) : 0;
-    if (l0 == 0 || (s1 && !s2 && lt == 0) || (s2 && ln == 0) ||
-        (pn && memchr(pn, '/', ln)))
+    if (l0 == 0 || (s1 && !s2 && lt == 0) || (s2 && ln == 0) || (pn && memchr(pn, '/', ln)))
       return fail(P, HFC_EFORMAT, "bad face corner '%s'", hfc__show_token(w, wl, tmp));
     if (P->fv.n >= HFC_MESH_MAX_COUNT) return fail(P, HFC_EUNSUPPORTED, "too many face corners");
     uint32_t vi, ti = HFC_MESH_NONE, ni = HFC_MESH_NONE;
     HFC_FORWARD_IF_ERROR(resolve(P, w, l0, P->pos.n, "face", "vertices", &vi));
-    if (lt) HFC_FORWARD_IF_ERROR(resolve(P, pt, lt, P->tex.n, "texture coordinate",
-                                         "texture coordinates", &ti));
+    if (lt)
+      HFC_FORWARD_IF_ERROR(
+          resolve(P, pt, lt, P->tex.n, "texture coordinate", "texture coordinates", &ti));
     if (ln) HFC_FORWARD_IF_ERROR(resolve(P, pn, ln, P->nrm.n, "normal", "normals", &ni));
     HFC_FORWARD_IF_ERROR(vec_reserve(&P->fv, 1, sizeof(uint32_t)));
     size_t c = P->fv.n++;

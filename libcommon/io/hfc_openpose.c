@@ -18,32 +18,31 @@
  * Joint names */
 
 static const char *const BODY25_NAMES[HFC_OPENPOSE_BODY25_POINTS] = {
-    "Nose",   "Neck",     "RShoulder", "RElbow", "RWrist",    "LShoulder", "LElbow",
-    "LWrist", "MidHip",   "RHip",      "RKnee",  "RAnkle",    "LHip",      "LKnee",
-    "LAnkle", "REye",     "LEye",      "REar",   "LEar",      "LBigToe",   "LSmallToe",
-    "LHeel",  "RBigToe",  "RSmallToe", "RHeel"};
+    "Nose", "Neck",    "RShoulder", "RElbow", "RWrist",  "LShoulder", "LElbow", "LWrist", "MidHip",
+    "RHip", "RKnee",   "RAnkle",    "LHip",   "LKnee",   "LAnkle",    "REye",   "LEye",   "REar",
+    "LEar", "LBigToe", "LSmallToe", "LHeel",  "RBigToe", "RSmallToe", "RHeel"};
 
 static const char *const COCO_NAMES[HFC_OPENPOSE_COCO_POINTS] = {
-    "Nose", "Neck",  "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "RHip",
-    "RKnee", "RAnkle", "LHip",    "LKnee",  "LAnkle", "REye",      "LEye",   "REar",   "LEar"};
+    "Nose",  "Neck",   "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "RHip",
+    "RKnee", "RAnkle", "LHip",      "LKnee",  "LAnkle", "REye",      "LEye",   "REar",   "LEar"};
 
 static const char *const HAND_NAMES[HFC_OPENPOSE_HAND_POINTS] = {
-    "Wrist",   "Thumb1",  "Thumb2",  "Thumb3", "Thumb4", "Index1", "Index2",
-    "Index3",  "Index4",  "Middle1", "Middle2", "Middle3", "Middle4", "Ring1",
-    "Ring2",   "Ring3",   "Ring4",   "Pinky1", "Pinky2", "Pinky3", "Pinky4"};
+    "Wrist",  "Thumb1", "Thumb2",  "Thumb3",  "Thumb4",  "Index1",  "Index2",
+    "Index3", "Index4", "Middle1", "Middle2", "Middle3", "Middle4", "Ring1",
+    "Ring2",  "Ring3",  "Ring4",   "Pinky1",  "Pinky2",  "Pinky3",  "Pinky4"};
 
 static const char *const FACE_NAMES[HFC_OPENPOSE_FACE_POINTS] = {
-    "Jaw0",        "Jaw1",        "Jaw2",        "Jaw3",        "Jaw4",        "Jaw5",
-    "Jaw6",        "Jaw7",        "Jaw8",        "Jaw9",        "Jaw10",       "Jaw11",
-    "Jaw12",       "Jaw13",       "Jaw14",       "Jaw15",       "Jaw16",       "RBrow0",
-    "RBrow1",      "RBrow2",      "RBrow3",      "RBrow4",      "LBrow0",      "LBrow1",
-    "LBrow2",      "LBrow3",      "LBrow4",      "NoseBridge0", "NoseBridge1", "NoseBridge2",
-    "NoseBridge3", "NoseBase0",   "NoseBase1",   "NoseBase2",   "NoseBase3",   "NoseBase4",
-    "REye0",       "REye1",       "REye2",       "REye3",       "REye4",       "REye5",
-    "LEye0",       "LEye1",       "LEye2",       "LEye3",       "LEye4",       "LEye5",
-    "MouthOuter0", "MouthOuter1", "MouthOuter2", "MouthOuter3", "MouthOuter4", "MouthOuter5",
+    "Jaw0",        "Jaw1",        "Jaw2",        "Jaw3",        "Jaw4",         "Jaw5",
+    "Jaw6",        "Jaw7",        "Jaw8",        "Jaw9",        "Jaw10",        "Jaw11",
+    "Jaw12",       "Jaw13",       "Jaw14",       "Jaw15",       "Jaw16",        "RBrow0",
+    "RBrow1",      "RBrow2",      "RBrow3",      "RBrow4",      "LBrow0",       "LBrow1",
+    "LBrow2",      "LBrow3",      "LBrow4",      "NoseBridge0", "NoseBridge1",  "NoseBridge2",
+    "NoseBridge3", "NoseBase0",   "NoseBase1",   "NoseBase2",   "NoseBase3",    "NoseBase4",
+    "REye0",       "REye1",       "REye2",       "REye3",       "REye4",        "REye5",
+    "LEye0",       "LEye1",       "LEye2",       "LEye3",       "LEye4",        "LEye5",
+    "MouthOuter0", "MouthOuter1", "MouthOuter2", "MouthOuter3", "MouthOuter4",  "MouthOuter5",
     "MouthOuter6", "MouthOuter7", "MouthOuter8", "MouthOuter9", "MouthOuter10", "MouthOuter11",
-    "MouthInner0", "MouthInner1", "MouthInner2", "MouthInner3", "MouthInner4", "MouthInner5",
+    "MouthInner0", "MouthInner1", "MouthInner2", "MouthInner3", "MouthInner4",  "MouthInner5",
     "MouthInner6", "MouthInner7", "RPupil",      "LPupil"};
 
 const char *hfc_openpose_body25_name(int idx) {
@@ -81,27 +80,37 @@ const char *hfc_openpose_part_key(hfc_openpose_part part) {
 
 static hfc_openpose_keypoint *part_points(hfc_openpose_person *p, int part) {
   switch (part) {
-    case HFC_OPENPOSE_POSE: return p->pose;
-    case HFC_OPENPOSE_FACE: return p->face;
-    case HFC_OPENPOSE_HAND_LEFT: return p->hand_left;
-    default: return p->hand_right;
+    case HFC_OPENPOSE_POSE:
+      return p->pose;
+    case HFC_OPENPOSE_FACE:
+      return p->face;
+    case HFC_OPENPOSE_HAND_LEFT:
+      return p->hand_left;
+    default:
+      return p->hand_right;
   }
 }
 
 /* Points a person carries for a part: the fixed size, or the body model's count. */
 static int part_count(const hfc_openpose_person *p, int part) {
   switch (part) {
-    case HFC_OPENPOSE_POSE: return p->present[part] ? p->n_pose_points : 0;
-    case HFC_OPENPOSE_FACE: return p->present[part] ? HFC_OPENPOSE_FACE_POINTS : 0;
-    default: return p->present[part] ? HFC_OPENPOSE_HAND_POINTS : 0;
+    case HFC_OPENPOSE_POSE:
+      return p->present[part] ? p->n_pose_points : 0;
+    case HFC_OPENPOSE_FACE:
+      return p->present[part] ? HFC_OPENPOSE_FACE_POINTS : 0;
+    default:
+      return p->present[part] ? HFC_OPENPOSE_HAND_POINTS : 0;
   }
 }
 
 static const char *point_name(const hfc_openpose_person *p, int part, int k) {
   switch (part) {
-    case HFC_OPENPOSE_POSE: return hfc_openpose_pose_name(p->n_pose_points, k);
-    case HFC_OPENPOSE_FACE: return hfc_openpose_face_name(k);
-    default: return hfc_openpose_hand_name(k);
+    case HFC_OPENPOSE_POSE:
+      return hfc_openpose_pose_name(p->n_pose_points, k);
+    case HFC_OPENPOSE_FACE:
+      return hfc_openpose_face_name(k);
+    default:
+      return hfc_openpose_hand_name(k);
   }
 }
 
@@ -137,8 +146,8 @@ void hfc_openpose_frame_free(hfc_openpose_frame *frame) {
 
 /* One rule for the reader and the writer. `index` is the value's index in the JSON array. */
 static int check_value(const char *label, int person, int part, int index, double v) {
-  HFC_RETURN_ERROR_IF(!isfinite(v), HFC_ERANGE, "%s: people[%d].%s[%d]: not a finite number",
-                      label, person, PART_KEYS[part], index);
+  HFC_RETURN_ERROR_IF(!isfinite(v), HFC_ERANGE, "%s: people[%d].%s[%d]: not a finite number", label,
+                      person, PART_KEYS[part], index);
   /* The midpoint between FLT_MAX and 2^128: anything at or above it rounds to inf as a float. */
   HFC_RETURN_ERROR_IF(fabs(v) >= 0x1.ffffffp+127, HFC_ERANGE,
                       "%s: people[%d].%s[%d]: %g is out of the float range", label, person,
@@ -181,10 +190,10 @@ static int check_same_model(const hfc_openpose_frame *f, const char *label) {
 int hfc_openpose_frame_check(const hfc_openpose_frame *f, const char *label) {
   if (!label) label = "keypoints";
   HFC_RETURN_ERROR_IF(!f, HFC_EINVAL, "%s: no frame", label);
-  HFC_RETURN_ERROR_IF(f->n_people < 0 || f->n_people > HFC_OPENPOSE_MAX_PEOPLE ||
-                          (f->n_people > 0 && !f->people),
-                      HFC_ERANGE, "%s: %d people is not in [0, %d]", label, (int)f->n_people,
-                      HFC_OPENPOSE_MAX_PEOPLE);
+  HFC_RETURN_ERROR_IF(
+      f->n_people < 0 || f->n_people > HFC_OPENPOSE_MAX_PEOPLE || (f->n_people > 0 && !f->people),
+      HFC_ERANGE, "%s: %d people is not in [0, %d]", label, (int)f->n_people,
+      HFC_OPENPOSE_MAX_PEOPLE);
   for (int32_t i = 0; i < f->n_people; i++) {
     hfc_openpose_person *p = &f->people[i];
     if (p->present[HFC_OPENPOSE_POSE]) {
@@ -249,14 +258,20 @@ static int ends_inside_value(const char *s, size_t n) {
   for (size_t i = 0; i < n; i++) {
     char c = s[i];
     if (in_str) {
-      if (esc) esc = 0;
-      else if (c == '\\') esc = 1;
-      else if (c == '"') in_str = 0;
+      if (esc)
+        esc = 0;
+      else if (c == '\\')
+        esc = 1;
+      else if (c == '"')
+        in_str = 0;
       continue;
     }
-    if (c == '"') in_str = 1;
-    else if (c == '{' || c == '[') depth++;
-    else if ((c == '}' || c == ']') && --depth < 0) return 0;
+    if (c == '"')
+      in_str = 1;
+    else if (c == '{' || c == '[')
+      depth++;
+    else if ((c == '}' || c == ']') && --depth < 0)
+      return 0;
   }
   return in_str ? 2 : depth > 0;
 }
@@ -269,12 +284,13 @@ static int syntax_error(const char *label, const char *buf, size_t n, const char
   int inside = ends_inside_value(buf, n);
   if (inside == 2 || (inside == 1 && pos + 1 >= last)) {
     line_col(buf, last, &line, &col);
-    return hfc_error_set(HFC_EFORMAT, "%s: truncated JSON (ends inside a value at line %d, column %d)",
-                         label, line, col);
+    return hfc_error_set(HFC_EFORMAT,
+                         "%s: truncated JSON (ends inside a value at line %d, column %d)", label,
+                         line, col);
   }
   line_col(buf, pos, &line, &col);
-  return hfc_error_set(HFC_EFORMAT, "%s: not valid JSON (syntax error at line %d, column %d)", label,
-                       line, col);
+  return hfc_error_set(HFC_EFORMAT, "%s: not valid JSON (syntax error at line %d, column %d)",
+                       label, line, col);
 }
 
 static int parse_part(const cJSON *arr, const char *key, int person, int part, const char *label,
@@ -302,8 +318,9 @@ static int parse_part(const cJSON *arr, const char *key, int person, int part, c
   hfc_openpose_keypoint *dst = part_points(p, part);
   int i = 0;
   for (const cJSON *c = arr->child; c; c = c->next, i++) {
-    HFC_RETURN_ERROR_IF(!cJSON_IsNumber(c), HFC_EFORMAT, "%s: people[%d].%s[%d] is not a number (%s)",
-                        label, person, key, i, json_type(c));
+    HFC_RETURN_ERROR_IF(!cJSON_IsNumber(c), HFC_EFORMAT,
+                        "%s: people[%d].%s[%d] is not a number (%s)", label, person, key, i,
+                        json_type(c));
     HFC_FORWARD_IF_ERROR(check_value(label, person, part, i, c->valuedouble));
     double v = c->valuedouble;
     if (i % 3 == 2) {
@@ -329,7 +346,8 @@ static int parse_person_id(const cJSON *j, int person, const char *label, int32_
     v = j->child;
   }
   HFC_RETURN_ERROR_IF(!cJSON_IsNumber(v), HFC_EFORMAT,
-                      "%s: people[%d].person_id is not an integer (%s)", label, person, json_type(v));
+                      "%s: people[%d].person_id is not an integer (%s)", label, person,
+                      json_type(v));
   double d = v->valuedouble;
   HFC_RETURN_ERROR_IF(!(d >= -2147483648.0 && d <= 2147483647.0) || d != floor(d), HFC_ERANGE,
                       "%s: people[%d].person_id: %g is not a 32-bit integer", label, person, d);
@@ -352,8 +370,9 @@ static int parse_person(const cJSON *obj, int person, const char *label, hfc_ope
     }
     for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++) {
       if (strcmp(k, KEYS_3D[part]) == 0) {
-        HFC_RETURN_ERROR_IF(!cJSON_IsArray(c), HFC_EFORMAT, "%s: people[%d].%s is not an array (%s)",
-                            label, person, k, json_type(c));
+        HFC_RETURN_ERROR_IF(!cJSON_IsArray(c), HFC_EFORMAT,
+                            "%s: people[%d].%s is not an array (%s)", label, person, k,
+                            json_type(c));
         HFC_RETURN_ERROR_IF(c->child, HFC_EUNSUPPORTED,
                             "%s: people[%d].%s is not empty: 3-D keypoints are not supported",
                             label, person, k);
@@ -371,7 +390,8 @@ static int parse_person(const cJSON *obj, int person, const char *label, hfc_ope
   p->person_id = -1;
   if (id) HFC_FORWARD_IF_ERROR(parse_person_id(id, person, label, &p->person_id));
   for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++)
-    if (parts[part]) HFC_FORWARD_IF_ERROR(parse_part(parts[part], part_key[part], person, part, label, p));
+    if (parts[part])
+      HFC_FORWARD_IF_ERROR(parse_part(parts[part], part_key[part], person, part, label, p));
   return HFC_OK;
 }
 
@@ -391,13 +411,14 @@ static int parse_tree(const cJSON *root, const char *label, hfc_openpose_frame *
   }
   HFC_RETURN_ERROR_IF(version && !cJSON_IsNumber(version), HFC_EFORMAT,
                       "%s: version is not a number (%s)", label, json_type(version));
-  HFC_RETURN_ERROR_IF(!people, HFC_EFORMAT, "%s: no \"people\" array: not an OpenPose keypoint file",
-                      label);
+  HFC_RETURN_ERROR_IF(!people, HFC_EFORMAT,
+                      "%s: no \"people\" array: not an OpenPose keypoint file", label);
   HFC_RETURN_ERROR_IF(!cJSON_IsArray(people), HFC_EFORMAT, "%s: people is not an array (%s)", label,
                       json_type(people));
   int n = array_length(people);
-  HFC_RETURN_ERROR_IF(n > HFC_OPENPOSE_MAX_PEOPLE, HFC_ERANGE, "%s: %d people, more than the limit of %d",
-                      label, n, HFC_OPENPOSE_MAX_PEOPLE);
+  HFC_RETURN_ERROR_IF(n > HFC_OPENPOSE_MAX_PEOPLE, HFC_ERANGE,
+                      "%s: %d people, more than the limit of %d", label, n,
+                      HFC_OPENPOSE_MAX_PEOPLE);
   hfc_openpose_frame *f;
   HFC_FORWARD_IF_ERROR(hfc_openpose_frame_create(n, &f));
   int rc = HFC_OK, i = 0;
@@ -441,8 +462,9 @@ int hfc_openpose_parse(const void *data, size_t n, const char *label, hfc_openpo
   if (pos < n) {
     int line, col;
     line_col(buf, pos, &line, &col);
-    HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: unexpected data after the JSON value at line %d, column %d",
-                  label, line, col);
+    HFC_FAIL_GOTO(rc, out, HFC_EFORMAT,
+                  "%s: unexpected data after the JSON value at line %d, column %d", label, line,
+                  col);
   }
   rc = parse_tree(root, label, out);
 out:

@@ -61,8 +61,8 @@ typedef enum hfc_openpose_part {
 
 /* One person. Arrays of absent parts, and pose[n_pose_points..24], are all zero. */
 typedef struct hfc_openpose_person {
-  int32_t person_id;     /* -1 when OpenPose did not track people */
-  int32_t n_pose_points; /* 25 (BODY_25) or 18 (COCO) when present[POSE], else 0 */
+  int32_t person_id;                 /* -1 when OpenPose did not track people */
+  int32_t n_pose_points;             /* 25 (BODY_25) or 18 (COCO) when present[POSE], else 0 */
   int present[HFC_OPENPOSE_N_PARTS]; /* 1 when the file's array was non-empty */
   hfc_openpose_keypoint pose[HFC_OPENPOSE_BODY25_POINTS];
   hfc_openpose_keypoint face[HFC_OPENPOSE_FACE_POINTS];

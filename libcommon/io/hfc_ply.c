@@ -24,28 +24,59 @@ static const double TMAX[] = {0, 127, 255, 32767, 65535, 2147483647.0, 429496729
 static const struct {
   const char *name;
   ptype type;
-} TYPE_NAMES[] = {{"char", T_I8},     {"uchar", T_U8},    {"short", T_I16},   {"ushort", T_U16},
-                  {"int", T_I32},     {"uint", T_U32},    {"float", T_F32},   {"double", T_F64},
-                  {"int8", T_I8},     {"uint8", T_U8},    {"int16", T_I16},   {"uint16", T_U16},
-                  {"int32", T_I32},   {"uint32", T_U32},  {"float32", T_F32}, {"float64", T_F64}};
+} TYPE_NAMES[] = {{"char", T_I8},   {"uchar", T_U8},   {"short", T_I16},   {"ushort", T_U16},
+                  {"int", T_I32},   {"uint", T_U32},   {"float", T_F32},   {"double", T_F64},
+                  {"int8", T_I8},   {"uint8", T_U8},   {"int16", T_I16},   {"uint16", T_U16},
+                  {"int32", T_I32}, {"uint32", T_U32}, {"float32", T_F32}, {"float64", T_F64}};
 
 enum role {
-  R_SKIP = 0, R_X, R_Y, R_Z, R_NX, R_NY, R_NZ, R_RED, R_GREEN, R_BLUE, R_ALPHA, R_U, R_V,
-  R_INDICES, R_TEXCOORD, R_COUNT
+  R_SKIP = 0,
+  R_X,
+  R_Y,
+  R_Z,
+  R_NX,
+  R_NY,
+  R_NZ,
+  R_RED,
+  R_GREEN,
+  R_BLUE,
+  R_ALPHA,
+  R_U,
+  R_V,
+  R_INDICES,
+  R_TEXCOORD,
+  R_COUNT
 };
 
 /* Accepted property names per role of the vertex element. */
 static const struct {
   const char *name;
   int role;
-} VERTEX_NAMES[] = {
-    {"x", R_X},           {"y", R_Y},           {"z", R_Z},           {"nx", R_NX},
-    {"ny", R_NY},         {"nz", R_NZ},         {"normal_x", R_NX},   {"normal_y", R_NY},
-    {"normal_z", R_NZ},   {"red", R_RED},       {"green", R_GREEN},   {"blue", R_BLUE},
-    {"alpha", R_ALPHA},   {"diffuse_red", R_RED}, {"diffuse_green", R_GREEN},
-    {"diffuse_blue", R_BLUE}, {"diffuse_alpha", R_ALPHA}, {"u", R_U}, {"v", R_V},
-    {"s", R_U},           {"t", R_V},           {"texture_u", R_U},   {"texture_v", R_V},
-    {"texture_s", R_U},   {"texture_t", R_V}};
+} VERTEX_NAMES[] = {{"x", R_X},
+                    {"y", R_Y},
+                    {"z", R_Z},
+                    {"nx", R_NX},
+                    {"ny", R_NY},
+                    {"nz", R_NZ},
+                    {"normal_x", R_NX},
+                    {"normal_y", R_NY},
+                    {"normal_z", R_NZ},
+                    {"red", R_RED},
+                    {"green", R_GREEN},
+                    {"blue", R_BLUE},
+                    {"alpha", R_ALPHA},
+                    {"diffuse_red", R_RED},
+                    {"diffuse_green", R_GREEN},
+                    {"diffuse_blue", R_BLUE},
+                    {"diffuse_alpha", R_ALPHA},
+                    {"u", R_U},
+                    {"v", R_V},
+                    {"s", R_U},
+                    {"t", R_V},
+                    {"texture_u", R_U},
+                    {"texture_v", R_V},
+                    {"texture_s", R_U},
+                    {"texture_t", R_V}};
 
 enum { K_OTHER, K_VERTEX, K_FACE };
 #define NAME_MAX_LEN 64
@@ -98,7 +129,6 @@ __attribute__((format(printf, 4, 5))) static int fail(const ply_parser *P, int c
   if (with_line) return hfc_error_set(code, "%s:%zu: %s", P->label, P->line, msg);
   return hfc_error_set(code, "%s: %s", P->label, msg);
 }
-
 
 static uint64_t sat_mul(uint64_t a, uint64_t b) {
   return (b && a > UINT64_MAX / b) ? UINT64_MAX : a * b;
@@ -168,10 +198,15 @@ static int header_line(ply_parser *P, const char *s, const char *e, int *done, i
     if (!next_word(&s, e, &w, &wl)) return fail(P, HFC_EFORMAT, 1, "format line lacks the format");
     uint16_t one = 1;
     int host_le = *(const uint8_t *)&one;
-    if (word_is(w, wl, "ascii")) P->ascii = 1;
-    else if (word_is(w, wl, "binary_little_endian")) P->swap = !host_le;
-    else if (word_is(w, wl, "binary_big_endian")) P->swap = host_le;
-    else return fail(P, HFC_EUNSUPPORTED, 1, "unsupported PLY format '%s'", hfc__show_token(w, wl, tmp));
+    if (word_is(w, wl, "ascii"))
+      P->ascii = 1;
+    else if (word_is(w, wl, "binary_little_endian"))
+      P->swap = !host_le;
+    else if (word_is(w, wl, "binary_big_endian"))
+      P->swap = host_le;
+    else
+      return fail(P, HFC_EUNSUPPORTED, 1, "unsupported PLY format '%s'",
+                  hfc__show_token(w, wl, tmp));
     if (!next_word(&s, e, &w, &wl) || !(wl >= 1 && w[0] == '1'))
       return fail(P, HFC_EUNSUPPORTED, 1, "unsupported PLY version (expected 1.0)");
     *have_format = 1;
@@ -192,7 +227,7 @@ static int header_line(ply_parser *P, const char *s, const char *e, int *done, i
     el->count = (uint64_t)count;
     el->kind = strcmp(el->name, "vertex") == 0 ? K_VERTEX
                : strcmp(el->name, "face") == 0 ? K_FACE
-                                                : K_OTHER;
+                                               : K_OTHER;
     for (size_t i = 0; i + 1 < P->n_elems; i++)
       if (el->kind != K_OTHER && P->elems[i].kind == el->kind)
         return fail(P, HFC_EFORMAT, 1, "second element %s", el->name);
@@ -242,8 +277,10 @@ static int assign_roles(ply_parser *P) {
           return fail(P, HFC_EFORMAT, 0, "element vertex has property %s twice", pr->name);
         if (role != R_SKIP) P->role_type[role] = pr->type;
       } else if (el->kind == K_FACE && pr->count_type != T_NONE) {
-        if (!strcmp(pr->name, "vertex_indices") || !strcmp(pr->name, "vertex_index")) role = R_INDICES;
-        else if (!strcmp(pr->name, "texcoord")) role = R_TEXCOORD;
+        if (!strcmp(pr->name, "vertex_indices") || !strcmp(pr->name, "vertex_index"))
+          role = R_INDICES;
+        else if (!strcmp(pr->name, "texcoord"))
+          role = R_TEXCOORD;
         for (size_t k = 0; role != R_SKIP && k < j; k++)
           if (el->props[k].role == role)
             return fail(P, HFC_EFORMAT, 0, "element face has two %s lists",
@@ -328,12 +365,18 @@ static inline uint64_t ld64(const uint8_t *p, int swap) {
 
 static inline double decode(const uint8_t *p, ptype t, int swap) {
   switch (t) {
-    case T_I8: return (int8_t)p[0];
-    case T_U8: return p[0];
-    case T_I16: return (int16_t)ld16(p, swap);
-    case T_U16: return ld16(p, swap);
-    case T_I32: return (int32_t)ld32(p, swap);
-    case T_U32: return ld32(p, swap);
+    case T_I8:
+      return (int8_t)p[0];
+    case T_U8:
+      return p[0];
+    case T_I16:
+      return (int16_t)ld16(p, swap);
+    case T_U16:
+      return ld16(p, swap);
+    case T_I32:
+      return (int32_t)ld32(p, swap);
+    case T_U32:
+      return ld32(p, swap);
     case T_F32: {
       uint32_t u = ld32(p, swap);
       float f;
@@ -346,7 +389,8 @@ static inline double decode(const uint8_t *p, ptype t, int swap) {
       memcpy(&d, &u, 8);
       return d;
     }
-    default: return 0;
+    default:
+      return 0;
   }
 }
 
@@ -360,8 +404,10 @@ static int next_token(ply_parser *P, const char **tok, size_t *len) {
   size_t i = P->pos, n = P->n, line0 = P->line;
   for (; i < n; i++) {
     uint8_t c = b[i];
-    if (c == '\n') P->line++;
-    else if (c != ' ' && c != '\t' && c != '\r' && c != '\v' && c != '\f') break;
+    if (c == '\n')
+      P->line++;
+    else if (c != ' ' && c != '\t' && c != '\r' && c != '\v' && c != '\f')
+      break;
   }
   if (i == n) { /* messages about a truncated file name its last line */
     P->pos = n;
@@ -393,14 +439,14 @@ static inline int get_value(ply_parser *P, ptype t, const elem *el, const char *
   if (!next_token(P, &tok, &len)) return truncated(P, el, rec);
   if (t == T_F32 || t == T_F64) {
     if (hfc__parse_double(tok, len, v) < 0)
-      return fail(P, HFC_EFORMAT, 1, "bad number '%s' for %s of %s %llu", hfc__show_token(tok, len, tmp), what,
-                  el->name, (unsigned long long)rec);
+      return fail(P, HFC_EFORMAT, 1, "bad number '%s' for %s of %s %llu",
+                  hfc__show_token(tok, len, tmp), what, el->name, (unsigned long long)rec);
     return HFC_OK;
   }
   int64_t iv;
   if (hfc__parse_int64(tok, len, &iv) < 0 || (double)iv < TMIN[t] || (double)iv > TMAX[t])
-    return fail(P, HFC_EFORMAT, 1, "bad integer '%s' for %s of %s %llu", hfc__show_token(tok, len, tmp), what,
-                el->name, (unsigned long long)rec);
+    return fail(P, HFC_EFORMAT, 1, "bad integer '%s' for %s of %s %llu",
+                hfc__show_token(tok, len, tmp), what, el->name, (unsigned long long)rec);
   *v = (double)iv;
   return HFC_OK;
 }
@@ -446,8 +492,10 @@ static int skip_list(ply_parser *P, const prop *pr, const elem *el, uint64_t rec
 /* ---------------------------------------------------------------- elements */
 
 static uint8_t to_color(double v, ptype t) {
-  if (t == T_F32 || t == T_F64) v *= 255.0;
-  else if (t == T_U16) v *= 255.0 / 65535.0;
+  if (t == T_F32 || t == T_F64)
+    v *= 255.0;
+  else if (t == T_U16)
+    v *= 255.0 / 65535.0;
   if (!(v > 0)) return 0; /* also NaN */
   if (v >= 255) return 255;
   return (uint8_t)lrint(v);
@@ -478,7 +526,8 @@ static int read_vertices(ply_parser *P, const elem *el) {
   } fields[R_COUNT];
   for (size_t j = 0; j < el->n_props && fixed; j++) {
     const prop *pr = &el->props[j];
-    if (pr->count_type != T_NONE) fixed = 0;
+    if (pr->count_type != T_NONE)
+      fixed = 0;
     else if (pr->role != R_SKIP) {
       fields[n_fields].off = rec_size;
       fields[n_fields].type = pr->type;
@@ -498,9 +547,12 @@ static int read_vertices(ply_parser *P, const elem *el) {
     } else {
       for (size_t j = 0; j < el->n_props; j++) {
         const prop *pr = &el->props[j];
-        if (pr->count_type != T_NONE) HFC_FORWARD_IF_ERROR(skip_list(P, pr, el, i));
-        else if (pr->role == R_SKIP) HFC_FORWARD_IF_ERROR(skip_value(P, pr->type, el, i));
-        else HFC_FORWARD_IF_ERROR(get_value(P, pr->type, el, pr->name, i, &val[pr->role]));
+        if (pr->count_type != T_NONE)
+          HFC_FORWARD_IF_ERROR(skip_list(P, pr, el, i));
+        else if (pr->role == R_SKIP)
+          HFC_FORWARD_IF_ERROR(skip_value(P, pr->type, el, i));
+        else
+          HFC_FORWARD_IF_ERROR(get_value(P, pr->type, el, pr->name, i, &val[pr->role]));
       }
     }
     float *p = m->positions + 3 * i;
@@ -578,8 +630,8 @@ static int read_faces(ply_parser *P, const elem *el) {
       HFC_FORWARD_IF_ERROR(get_count(P, pr, el, f, &k));
       if (pr->role == R_INDICES) {
         if (k < 3)
-          return fail(P, HFC_EFORMAT, P->ascii, "face %zu has %llu vertices (at least 3 needed)",
-                      f, (unsigned long long)k);
+          return fail(P, HFC_EFORMAT, P->ascii, "face %zu has %llu vertices (at least 3 needed)", f,
+                      (unsigned long long)k);
         if (k > HFC_MESH_MAX_COUNT - P->n_fv)
           return fail(P, HFC_EUNSUPPORTED, 0, "more than %zu face corners", HFC_MESH_MAX_COUNT);
         HFC_FORWARD_IF_ERROR(
@@ -587,10 +639,10 @@ static int read_faces(ply_parser *P, const elem *el) {
         for (uint64_t i = 0; i < k; i++) {
           double v;
           HFC_FORWARD_IF_ERROR(get_value(P, pr->type, el, pr->name, f, &v));
-          if (!(v >= 0) || (P->have_vertices && v >= (double)nv) || v > (double)HFC_MESH_MAX_COUNT ||
-              v != floor(v))
-            return fail(P, HFC_ERANGE, P->ascii, "face %zu has vertex index %.17g out of range (%zu vertices)",
-                        f, v, nv);
+          if (!(v >= 0) || (P->have_vertices && v >= (double)nv) ||
+              v > (double)HFC_MESH_MAX_COUNT || v != floor(v))
+            return fail(P, HFC_ERANGE, P->ascii,
+                        "face %zu has vertex index %.17g out of range (%zu vertices)", f, v, nv);
           P->fv[P->n_fv++] = (uint32_t)v;
         }
       } else { /* R_TEXCOORD */
@@ -624,7 +676,8 @@ static int read_faces(ply_parser *P, const elem *el) {
       for (size_t i = 0; i < k; i++)
         P->ftc[c0 + i] = n_tc_items ? (uint32_t)(tc0 / 2 + i) : HFC_MESH_NONE;
       if (P->n_tc / 2 > HFC_MESH_MAX_COUNT)
-        return fail(P, HFC_EUNSUPPORTED, 0, "more than %zu texture coordinates", HFC_MESH_MAX_COUNT);
+        return fail(P, HFC_EUNSUPPORTED, 0, "more than %zu texture coordinates",
+                    HFC_MESH_MAX_COUNT);
     }
     m->face_offsets[f + 1] = (uint32_t)P->n_fv;
   }
@@ -648,8 +701,10 @@ static int skip_element(ply_parser *P, const elem *el) {
   for (uint64_t r = 0; r < el->count; r++)
     for (size_t j = 0; j < el->n_props; j++) {
       const prop *pr = &el->props[j];
-      if (pr->count_type != T_NONE) HFC_FORWARD_IF_ERROR(skip_list(P, pr, el, r));
-      else HFC_FORWARD_IF_ERROR(skip_value(P, pr->type, el, r));
+      if (pr->count_type != T_NONE)
+        HFC_FORWARD_IF_ERROR(skip_list(P, pr, el, r));
+      else
+        HFC_FORWARD_IF_ERROR(skip_value(P, pr->type, el, r));
     }
   return HFC_OK;
 }
@@ -674,10 +729,9 @@ static int parse(ply_parser *P) {
     if (P->line == 1) {
       if (e - pos != 3) return fail(P, HFC_EFORMAT, 0, "not a PLY file");
     } else {
-      if (memchr(b + pos, 0, e - pos))
-        return fail(P, HFC_EFORMAT, 1, "header contains a NUL byte");
-      HFC_FORWARD_IF_ERROR(header_line(P, (const char *)b + pos, (const char *)b + e, &done,
-                                       &have_format));
+      if (memchr(b + pos, 0, e - pos)) return fail(P, HFC_EFORMAT, 1, "header contains a NUL byte");
+      HFC_FORWARD_IF_ERROR(
+          header_line(P, (const char *)b + pos, (const char *)b + e, &done, &have_format));
       if (done && !nl) end = n - 1; /* end_header at the very end: no data */
       if (!done && !nl) return fail(P, HFC_EFORMAT, 0, "header has no end_header line");
     }
@@ -790,7 +844,8 @@ static inline void wf32(wbuf *w, float f) {
   w32(w, u);
 }
 static inline void wcount(wbuf *w, uint32_t v, int wide) {
-  if (wide) w32(w, v);
+  if (wide)
+    w32(w, v);
   else {
     uint8_t b = (uint8_t)v;
     wbytes(w, &b, 1);

@@ -1,6 +1,7 @@
-/* PNG reading through libpng's sequential API (read_info, read_image, read_end), decoding straight into the rows of the hfc_image (no intermediate copy). libpng reports
- * errors by longjmp; all state touched after setjmp lives in `struct ctx` (reached through a
- * pointer, so it survives the jump without volatile qualifiers). */
+/* PNG reading through libpng's sequential API (read_info, read_image, read_end), decoding straight
+ * into the rows of the hfc_image (no intermediate copy). libpng reports errors by longjmp; all
+ * state touched after setjmp lives in `struct ctx` (reached through a pointer, so it survives the
+ * jump without volatile qualifiers). */
 #include "io/hfc_png.h"
 
 #include <errno.h>

@@ -72,8 +72,10 @@ int hfc__parse_double(const char *p, size_t len, double *out) {
   for (; i < len && p[i] >= '0' && p[i] <= '9'; i++) {
     any = 1;
     if (m == 0 && p[i] == '0') continue;
-    if (++n_digits > 18) exact = 0;
-    else m = m * 10 + (uint64_t)(p[i] - '0');
+    if (++n_digits > 18)
+      exact = 0;
+    else
+      m = m * 10 + (uint64_t)(p[i] - '0');
   }
   if (!exact) return parse_slow(p, len, out);
   if (i < len && p[i] == '.') {
@@ -103,10 +105,12 @@ int hfc__parse_double(const char *p, size_t len, double *out) {
   }
   if (i != len) return parse_slow(p, len, out);
   double v;
-  if (m == 0) v = 0.0;
+  if (m == 0)
+    v = 0.0;
   else if (m <= (UINT64_C(1) << 53) && exp10 >= -22 && exp10 <= 22)
     v = exp10 < 0 ? (double)m / POW10[-exp10] : (double)m * POW10[exp10];
-  else return parse_slow(p, len, out);
+  else
+    return parse_slow(p, len, out);
   *out = neg ? -v : v;
   return 0;
 }
@@ -136,7 +140,9 @@ const char *hfc__show_token(const char *tok, size_t len, char out[48]) {
     unsigned char c = (unsigned char)tok[i];
     out[i] = (c >= 0x20 && c < 0x7f) ? (char)c : '?';
   }
-  if (len > 40) memcpy(out + k, "...", 4);
-  else out[k] = 0;
+  if (len > 40)
+    memcpy(out + k, "...", 4);
+  else
+    out[k] = 0;
   return out;
 }

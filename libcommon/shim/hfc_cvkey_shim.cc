@@ -74,7 +74,8 @@ extern "C" int hfc_cvkey_components(const uint8_t *mask, int w, int h, int conne
     int count = cv::connectedComponentsWithStats(m, lab, stats, centroids, connectivity, CV_32S);
     if (lab.data != reinterpret_cast<uchar *>(labels))  // OpenCV reallocated: copy back
       std::memcpy(labels, lab.data, sizeof(int32_t) * (size_t)w * (size_t)h);
-    auto *c = static_cast<hfc_cvkey_component *>(std::calloc((size_t)count, sizeof(hfc_cvkey_component)));
+    auto *c =
+        static_cast<hfc_cvkey_component *>(std::calloc((size_t)count, sizeof(hfc_cvkey_component)));
     if (!c) return hfc_error_set(HFC_ENOMEM, "out of memory");
     for (int i = 0; i < count; i++) {
       c[i].area = stats.at<int>(i, cv::CC_STAT_AREA);

@@ -14,8 +14,8 @@ extern "C" {
 typedef enum hfc_cvkey_morph_op {
   HFC_CVKEY_ERODE = 0,
   HFC_CVKEY_DILATE = 1,
-  HFC_CVKEY_OPEN = 2,  /* erode then dilate: removes parts thinner than 2r+1 */
-  HFC_CVKEY_CLOSE = 3  /* dilate then erode: closes gaps narrower than 2r+1 */
+  HFC_CVKEY_OPEN = 2, /* erode then dilate: removes parts thinner than 2r+1 */
+  HFC_CVKEY_CLOSE = 3 /* dilate then erode: closes gaps narrower than 2r+1 */
 } hfc_cvkey_morph_op;
 
 /* Morphology of mask in place with a (2r+1)-wide structuring element: a disc when `disc`,

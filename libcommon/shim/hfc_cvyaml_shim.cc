@@ -156,24 +156,25 @@ extern "C" int hfc_cvyaml_get_matrix(const hfc_cvyaml *y, const char *key, int m
     if (!dt.empty() && !dt.isNone()) {
       std::string t = dt.isString() ? static_cast<std::string>(dt) : std::string("?");
       if (t.size() != 1 || std::strchr("ucwsifd", t[0]) == nullptr)
-        return hfc_error_set(HFC_EFORMAT, "%s: %s has element type \"%s\" (want a one-channel "
-                             "type such as d)", lab, key, t.c_str());
+        return hfc_error_set(HFC_EFORMAT,
+                             "%s: %s has element type \"%s\" (want a one-channel "
+                             "type such as d)",
+                             lab, key, t.c_str());
     }
     int nr = static_cast<int>(r), nc = static_cast<int>(c);
     if (nr < 1 || nc < 1 || nr > max_elems || nc > max_elems || nr * nc > max_elems)
-      return hfc_error_set(HFC_EFORMAT, "%s: %s is %dx%d; at most %d elements expected", lab,
-                           key, nr, nc, max_elems);
+      return hfc_error_set(HFC_EFORMAT, "%s: %s is %dx%d; at most %d elements expected", lab, key,
+                           nr, nc, max_elems);
     if (d.size() != static_cast<size_t>(nr) * static_cast<size_t>(nc))
-      return hfc_error_set(HFC_EFORMAT, "%s: %s is %dx%d but has %zu data elements", lab, key,
-                           nr, nc, d.size());
+      return hfc_error_set(HFC_EFORMAT, "%s: %s is %dx%d but has %zu data elements", lab, key, nr,
+                           nc, d.size());
     int i = 0;
     for (cv::FileNodeIterator it = d.begin(); it != d.end(); ++it, ++i) {
       double v;
       if (!node_number(*it, &v))
         return hfc_error_set(HFC_EFORMAT, "%s: %s: element %d is not a number", lab, key, i);
       if (!std::isfinite(v))
-        return hfc_error_set(HFC_ERANGE, "%s: %s: element %d is not a finite number", lab, key,
-                             i);
+        return hfc_error_set(HFC_ERANGE, "%s: %s: element %d is not a finite number", lab, key, i);
       data[i] = v;
     }
     *rows = nr;
@@ -251,8 +252,8 @@ extern "C" int hfc_cvyaml_writer_create(const char *label, hfc_cvyaml_writer **o
   try {
     w = new hfc_cvyaml_writer;
     w->label = lab;
-    w->fs.open(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
-                           cv::FileStorage::FORMAT_YAML);
+    w->fs.open(".yml",
+               cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     if (!w->fs.isOpened()) {
       delete w;
       return hfc_error_set(HFC_EINTERNAL, "%s: cannot start a YAML document", lab.c_str());
@@ -272,11 +273,11 @@ extern "C" void hfc_cvyaml_writer_free(hfc_cvyaml_writer *w) {
   }
 }
 
-#define CHECK_KEY(w, key)                                                                  \
-  do {                                                                                     \
-    if (!valid_key(key))                                                                   \
+#define CHECK_KEY(w, key)                                                                     \
+  do {                                                                                        \
+    if (!valid_key(key))                                                                      \
       return hfc_error_set(HFC_EINVAL, "%s: \"%s\" cannot be a YAML key", (w)->label.c_str(), \
-                           (key) ? (key) : "(null)");                                      \
+                           (key) ? (key) : "(null)");                                         \
   } while (0)
 
 extern "C" int hfc_cvyaml_write_matrix(hfc_cvyaml_writer *w, const char *key, int rows, int cols,
@@ -325,8 +326,10 @@ extern "C" int hfc_cvyaml_writer_finish(hfc_cvyaml_writer *w, char **buf, size_t
   try {
     std::string s = w->fs.releaseAndGetString();
     *buf = dup_c(s);
-    if (!*buf) rc = hfc_error_set(HFC_ENOMEM, "%s: out of memory", w->label.c_str());
-    else *n = s.size();
+    if (!*buf)
+      rc = hfc_error_set(HFC_ENOMEM, "%s: out of memory", w->label.c_str());
+    else
+      *n = s.size();
   } catch (...) {
     rc = fail_exception(w->label);
   }

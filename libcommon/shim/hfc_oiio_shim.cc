@@ -56,11 +56,14 @@ std::string one_line(const std::string &msg, const char *path) {
     space = false;
     out += c;
   }
-  while (!out.empty() && (out.back() == ':' || out.back() == '.' || out.back() == ' ')) out.pop_back();
-  while (!out.empty() && (out.front() == ':' || out.front() == ' ' || out.front() == '"')) out.erase(0, 1);
+  while (!out.empty() && (out.back() == ':' || out.back() == '.' || out.back() == ' '))
+    out.pop_back();
+  while (!out.empty() && (out.front() == ':' || out.front() == ' ' || out.front() == '"'))
+    out.erase(0, 1);
   // Quote and bracket pairs left empty by removing the path ("file \"\"", "(...)").
   for (const char *pair : {" \"\"", "\"\"", " ()", "()"})
-    for (size_t pos; (pos = out.find(pair)) != std::string::npos;) out.erase(pos, std::strlen(pair));
+    for (size_t pos; (pos = out.find(pair)) != std::string::npos;)
+      out.erase(pos, std::strlen(pair));
   if (out.size() > 160) out = out.substr(0, 157) + "...";
   return out;
 }
@@ -91,10 +94,14 @@ std::string format_from_ext(const char *path) {
 
 TypeDesc to_typedesc(hfc_pixel_type t) {
   switch (t) {
-    case HFC_PIXEL_U8: return TypeDesc::UINT8;
-    case HFC_PIXEL_U16: return TypeDesc::UINT16;
-    case HFC_PIXEL_F16: return TypeDesc::HALF;
-    case HFC_PIXEL_F32: return TypeDesc::FLOAT;
+    case HFC_PIXEL_U8:
+      return TypeDesc::UINT8;
+    case HFC_PIXEL_U16:
+      return TypeDesc::UINT16;
+    case HFC_PIXEL_F16:
+      return TypeDesc::HALF;
+    case HFC_PIXEL_F32:
+      return TypeDesc::FLOAT;
   }
   return TypeDesc::UNKNOWN;
 }
@@ -110,9 +117,8 @@ int corrupt(const char *label, const std::string &format, const std::string &rea
   if (format == "image")
     return hfc_error_set(HFC_EFORMAT, "%s: not a readable image file%s%s%s", label,
                          reason.empty() ? "" : " (", reason.c_str(), reason.empty() ? "" : ")");
-  return hfc_error_set(HFC_EFORMAT, "%s: truncated or corrupt %s file%s%s%s", label,
-                       format.c_str(), reason.empty() ? "" : " (", reason.c_str(),
-                       reason.empty() ? "" : ")");
+  return hfc_error_set(HFC_EFORMAT, "%s: truncated or corrupt %s file%s%s%s", label, format.c_str(),
+                       reason.empty() ? "" : " (", reason.c_str(), reason.empty() ? "" : ")");
 }
 
 }  // namespace
@@ -134,8 +140,9 @@ extern "C" int hfc_oiio_input_open(const char *path, const char *label, hfc_oiio
     if (s.width <= 0 || s.height <= 0 || s.depth > 1 || s.nchannels <= 0) {
       in->geterror();
       global_error();
-      return hfc_error_set(HFC_EFORMAT, "%s: %s file has an unsupported size %dx%dx%d with %d channels",
-                           label, fmt.c_str(), s.width, s.height, s.depth, s.nchannels);
+      return hfc_error_set(HFC_EFORMAT,
+                           "%s: %s file has an unsupported size %dx%dx%d with %d channels", label,
+                           fmt.c_str(), s.width, s.height, s.depth, s.nchannels);
     }
     if (s.width > HFC_IMAGE_MAX_DIM || s.height > HFC_IMAGE_MAX_DIM) {
       in->geterror();
@@ -170,8 +177,8 @@ extern "C" int hfc_oiio_input_read(hfc_oiio_input *handle, int channels, hfc_pix
   try {
     TypeDesc td = to_typedesc(type);
     OIIO::stride_t px = static_cast<OIIO::stride_t>(td.size() * static_cast<size_t>(channels));
-    bool ok = h->in->read_image(0, 0, 0, channels, td, data, px,
-                                static_cast<OIIO::stride_t>(row_stride));
+    bool ok =
+        h->in->read_image(0, 0, 0, channels, td, data, px, static_cast<OIIO::stride_t>(row_stride));
     // has_error() also catches what libjpeg reports as a mere warning ("Premature end of JPEG
     // file"), after which it has filled the missing rows with grey and returned success.
     if (!ok || h->in->has_error()) {
@@ -211,7 +218,8 @@ extern "C" void hfc_oiio_input_close(hfc_oiio_input *handle) {
 
 static std::string fixed_datetime() {
   time_t t = 0;
-  if (const char *e = std::getenv("SOURCE_DATE_EPOCH")) t = static_cast<time_t>(std::strtoll(e, nullptr, 10));
+  if (const char *e = std::getenv("SOURCE_DATE_EPOCH"))
+    t = static_cast<time_t>(std::strtoll(e, nullptr, 10));
   struct tm tmv;
   gmtime_r(&t, &tmv);
   char buf[32];
@@ -248,8 +256,7 @@ extern "C" int hfc_oiio_write(const char *format_path, const char *file_path, co
       std::string g = global_error();
       if (err.empty()) err = g;
       return hfc_error_set(HFC_EIO, "%s: cannot write %s file (%s)", label,
-                           format_from_oiio(fmt.c_str()).c_str(),
-                           one_line(err, file_path).c_str());
+                           format_from_oiio(fmt.c_str()).c_str(), one_line(err, file_path).c_str());
     }
     global_error();
     return HFC_OK;

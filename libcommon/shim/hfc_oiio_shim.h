@@ -39,13 +39,13 @@ void hfc_oiio_input_close(hfc_oiio_input *in);
 
 typedef struct hfc_oiio_write_desc {
   int width, height;
-  int channels;         /* channels to store */
-  hfc_pixel_type type;  /* type of the samples in data, also the type stored */
-  const void *data;     /* borrowed; first sample of the top-left pixel */
-  size_t pixel_stride;  /* bytes between pixels (may skip trailing channels, e.g. alpha) */
-  size_t row_stride;    /* bytes between rows */
-  int jpeg_quality;     /* 1..100 */
-  int png_compression;  /* 0..9 */
+  int channels;        /* channels to store */
+  hfc_pixel_type type; /* type of the samples in data, also the type stored */
+  const void *data;    /* borrowed; first sample of the top-left pixel */
+  size_t pixel_stride; /* bytes between pixels (may skip trailing channels, e.g. alpha) */
+  size_t row_stride;   /* bytes between rows */
+  int jpeg_quality;    /* 1..100 */
+  int png_compression; /* 0..9 */
 } hfc_oiio_write_desc;
 
 /* Writes the image to file_path, choosing the format from the extension of format_path (the

@@ -27,7 +27,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (hfc_colmap_model_create(&m) < 0) return 0;
   int ok = 1;
   for (int f = 0; f < 3 && ok; f++)
-    ok = hfc_colmap_parse(m, (hfc_colmap_file)f, HFC_COLMAP_BINARY, part[f], len[f], labels[f]) >= 0;
+    ok =
+        hfc_colmap_parse(m, (hfc_colmap_file)f, HFC_COLMAP_BINARY, part[f], len[f], labels[f]) >= 0;
   if (!ok && !hfc_error_message()[0]) abort();
   if (ok) {
     hfc_colmap_model *b;

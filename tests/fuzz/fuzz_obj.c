@@ -33,8 +33,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     hfc_mesh *r;
     if (hfc_obj_parse(buf, n, "mem.obj", &r) < 0) abort();
     size_t nc = hfc_mesh_n_corners(m);
-    if (r->n_vertices != m->n_vertices || r->n_faces != m->n_faces ||
-        hfc_mesh_n_corners(r) != nc ||
+    if (r->n_vertices != m->n_vertices || r->n_faces != m->n_faces || hfc_mesh_n_corners(r) != nc ||
         memcmp(r->face_vertices, m->face_vertices, nc * sizeof(uint32_t)) != 0 ||
         r->n_texcoords != m->n_texcoords || r->n_obj_normals != m->n_obj_normals)
       abort();

@@ -10,14 +10,15 @@
 #include <cmocka.h>
 
 /* |a - b| <= tol, with both values printed on failure. NaN never passes. */
-#define HFC_ASSERT_NEAR(a, b, tol) hfc__assert_near((double)(a), (double)(b), (double)(tol), \
-                                                    #a, #b, __FILE__, __LINE__)
+#define HFC_ASSERT_NEAR(a, b, tol) \
+  hfc__assert_near((double)(a), (double)(b), (double)(tol), #a, #b, __FILE__, __LINE__)
 void hfc__assert_near(double a, double b, double tol, const char *sa, const char *sb,
                       const char *file, int line);
 
 /* Asserts that expr returned a negative status and that the recorded message contains
  * `needle` (a file name, usually). */
-#define HFC_ASSERT_FAILS_WITH(expr, needle) hfc__assert_fails((expr), (needle), #expr, __FILE__, __LINE__)
+#define HFC_ASSERT_FAILS_WITH(expr, needle) \
+  hfc__assert_fails((expr), (needle), #expr, __FILE__, __LINE__)
 void hfc__assert_fails(int rc, const char *needle, const char *expr, const char *file, int line);
 /* Asserts success, printing the recorded message otherwise. */
 #define HFC_ASSERT_OK(expr) hfc__assert_ok((expr), #expr, __FILE__, __LINE__)
@@ -40,7 +41,9 @@ void hfc_test_write_sparse(const char *path, long long n);
 uint8_t *hfc_test_read_file(const char *path, size_t *n);
 
 /* Deterministic random numbers for tests (xorshift64*). */
-typedef struct { uint64_t s; } hfc_test_rng;
+typedef struct {
+  uint64_t s;
+} hfc_test_rng;
 static inline uint64_t hfc_test_rng_next(hfc_test_rng *r) {
   r->s ^= r->s >> 12;
   r->s ^= r->s << 25;

@@ -10,9 +10,12 @@
 
 /* OpenCV's reference calibration of its left chessboard camera (samples/data/left_intrinsics.yml,
  * also in $HFC_DATA_DIR/opencv_chessboard_calib): strong barrel distortion with k3. */
-static const hfc_intrinsics REF = {535.91573396, 535.91573396, 342.28315473, 235.57082910,
-                                   {-0.266372609, -0.038588899, 0.001783195, -0.000281221,
-                                    0.238391531}};
+static const hfc_intrinsics REF = {
+    535.91573396,
+    535.91573396,
+    342.28315473,
+    235.57082910,
+    {-0.266372609, -0.038588899, 0.001783195, -0.000281221, 0.238391531}};
 
 /* Largest |analytic - numeric| / max(1, |analytic|) seen per test, for the report. */
 static double g_worst;
@@ -37,8 +40,8 @@ static void check_jacobian(fn_t f, const void *ctx, const double *p0, int n_in, 
       double rel = fabs(a - num) / fmax(1.0, fabs(a));
       if (rel > g_worst) g_worst = rel;
       if (!(rel <= rel_tol)) {
-        print_error("%s: J[%d][%d] analytic %.12g numeric %.12g (rel %.3g > %.3g)\n", what, i, j,
-                    a, num, rel, rel_tol);
+        print_error("%s: J[%d][%d] analytic %.12g numeric %.12g (rel %.3g > %.3g)\n", what, i, j, a,
+                    num, rel, rel_tol);
         fail();
       }
     }
@@ -146,8 +149,8 @@ static void check_rotation_round_trips(const double r[3], double tol_vec) {
 static void test_rotations(void **state) {
   (void)state;
   hfc_test_rng rng = {0x1234567};
-  const double angles[] = {0, 1e-12, 1e-9, 1e-8, 3e-5, 1e-4, 1.0001e-4, 1e-3, 0.5, 2.0, 3.0,
-                           M_PI - 1e-3, M_PI - 1e-6, M_PI - 1e-9, M_PI};
+  const double angles[] = {0,   1e-12, 1e-9, 1e-8,        3e-5,        1e-4,        1.0001e-4, 1e-3,
+                           0.5, 2.0,   3.0,  M_PI - 1e-3, M_PI - 1e-6, M_PI - 1e-9, M_PI};
   for (size_t a = 0; a < sizeof angles / sizeof angles[0]; a++) {
     for (int k = 0; k < 20; k++) {
       double axis[3], n = 0;
@@ -159,7 +162,7 @@ static void test_rotations(void **state) {
       double r[3] = {axis[0] / n * angles[a], axis[1] / n * angles[a], axis[2] / n * angles[a]};
       /* Near pi the vector's error grows like eps / (pi - angle) (the axis sign flips at pi). */
       double tol = angles[a] < M_PI - 1e-3 ? 4e-15 * fmax(1, angles[a])
-                                            : (angles[a] < M_PI - 1e-7 ? 1e-9 : 0);
+                                           : (angles[a] < M_PI - 1e-7 ? 1e-9 : 0);
       check_rotation_round_trips(r, tol);
     }
   }
@@ -228,11 +231,15 @@ static void test_distort_known_value(void **state) {
   assert_true(isnan(uv[0]));
 }
 
-typedef struct { const double *dist; } dist_ctx;
+typedef struct {
+  const double *dist;
+} dist_ctx;
 static void f_distort_x(const double *p, double *out, const void *ctx) {
   hfc_camera_distort(((const dist_ctx *)ctx)->dist, p, out, NULL, NULL);
 }
-typedef struct { const double *xu; } distp_ctx;
+typedef struct {
+  const double *xu;
+} distp_ctx;
 static void f_distort_d(const double *p, double *out, const void *ctx) {
   hfc_camera_distort(p, ((const distp_ctx *)ctx)->xu, out, NULL, NULL);
 }
@@ -259,7 +266,8 @@ static void f_proj_pose(const double *p, double *out, const void *ctx) {
   hfc_rot_rodrigues_to_matrix(p, dR);
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
-      R[3 * i + j] = dR[3 * i] * c->R[j] + dR[3 * i + 1] * c->R[3 + j] + dR[3 * i + 2] * c->R[6 + j];
+      R[3 * i + j] =
+          dR[3 * i] * c->R[j] + dR[3 * i + 1] * c->R[3 + j] + dR[3 * i + 2] * c->R[6 + j];
   for (int i = 0; i < 3; i++) t[i] = c->t[i] + p[3 + i];
   hfc_camera_project_world(c->K, R, t, c->X, out, NULL, NULL, NULL, NULL);
 }
@@ -344,8 +352,8 @@ static void test_round_trip(void **state) {
         HFC_ASSERT_OK(hfc_camera_unproject_world(&Ks[k], R, t, uv, o, d));
         HFC_ASSERT_NEAR(d[0] * d[0] + d[1] * d[1] + d[2] * d[2], 1, 1e-15);
         for (int i = 0; i < 3; i++) Xw[i] = o[i] + 4 * d[i];
-        assert_int_equal(
-            hfc_camera_project_world(&Ks[k], R, t, Xw, back2, NULL, NULL, NULL, NULL), 0);
+        assert_int_equal(hfc_camera_project_world(&Ks[k], R, t, Xw, back2, NULL, NULL, NULL, NULL),
+                         0);
         worst_px = fmax(worst_px, fmax(fabs(back2[0] - x), fabs(back2[1] - y)));
       }
     }
@@ -378,8 +386,10 @@ static void test_round_trip(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_models),     cmocka_unit_test(test_rotations),
-      cmocka_unit_test(test_distort_known_value), cmocka_unit_test(test_jacobians),
+      cmocka_unit_test(test_models),
+      cmocka_unit_test(test_rotations),
+      cmocka_unit_test(test_distort_known_value),
+      cmocka_unit_test(test_jacobians),
       cmocka_unit_test(test_round_trip),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

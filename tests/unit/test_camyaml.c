@@ -99,7 +99,8 @@ static const char *INTRI =
     "%YAML:1.0\n---\nnames:\n  - \"1\"\n  - cam_b\n"
     "K_1: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
     "  data: [1000., 0., 640., 0., 1001., 360., 0., 0., 1.]\n"
-    "dist_1: !!opencv-matrix\n  rows: 1\n  cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0.]\n"
+    "dist_1: !!opencv-matrix\n  rows: 1\n  cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, "
+    "0.]\n"
     "K_cam_b: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
     "  data: [800., 0., 320., 0., 800., 240., 0., 0., 1.]\n"
     "dist_cam_b: !!opencv-matrix\n  rows: 5\n  cols: 1\n  dt: d\n  data: [0., 0., 0., 0., 0.]\n"
@@ -111,7 +112,8 @@ static const char *EXTRI_FMT =
     "R_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [0., 0., 1.5707963267948966]\n"
     "Rot_1: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [%s]\n"
     "T_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., 3.]\n"
-    "Rot_cam_b: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [1., 0., 0., 0., -1., 0., 0., 0., -1.]\n"
+    "Rot_cam_b: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [1., 0., 0., 0., -1., 0., "
+    "0., 0., -1.]\n"
     "T_cam_b: !!opencv-matrix\n  rows: 1\n  cols: 3\n  dt: d\n  data: [0., 0., 5.]\n";
 
 static int parse_pair(const char *intri, const char *extri, hfc_camyaml_set **out) {
@@ -181,11 +183,13 @@ static void test_rejected(void **state) {
       {"1000., 0., 640.", "1000., 3., 640.", NULL, "camera \"1\": K_1 has skew 3"},
       {"0., 0., 1.]\ndist_1", "0., 1., 1.]\ndist_1", NULL, "K_1 is not a camera matrix"},
       {"1000., 0., 640.", "-1000., 0., 640.", NULL, "K_1: focal length must be positive"},
-      {"1000., 0., 640.", ".nan, 0., 640.", NULL, "calib/intri.yml: K_1: element 0 is not a finite number"},
-      {"rows: 3\n  cols: 3\n  dt: d\n  data: [1000.", "rows: 3\n  cols: 3\n  dt: d\n  data: [1.,1000.", NULL,
+      {"1000., 0., 640.", ".nan, 0., 640.", NULL,
+       "calib/intri.yml: K_1: element 0 is not a finite number"},
+      {"rows: 3\n  cols: 3\n  dt: d\n  data: [1000.",
+       "rows: 3\n  cols: 3\n  dt: d\n  data: [1.,1000.", NULL,
        "K_1 is 3x3 but has 10 data elements"},
-      {"cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0.]", "cols: 3\n  dt: d\n  data: [-0.1, 0.01, 0.001]",
-       NULL, "camera \"1\": dist_1 is 1x3"},
+      {"cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0.]",
+       "cols: 3\n  dt: d\n  data: [-0.1, 0.01, 0.001]", NULL, "camera \"1\": dist_1 is 1x3"},
       {"cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0.]",
        "cols: 8\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0., 0.5, 0., 0.]", NULL,
        "dist_1: coefficient 6 (past k3"},
@@ -193,19 +197,29 @@ static void test_rejected(void **state) {
       {"H_cam_b: 480\n", "H_cam_b: 480.5\n", NULL, "H_cam_b is not an integer"},
       {"K_1: !!opencv-matrix\n  rows: 3", "K_1: !!opencv-matrix\n rows: 3", NULL,
        "calib/intri.yml: YAML parse error at line"},
-      {"%YAML:1.0\n", "", NULL, "calib/intri.yml: not an OpenCV YAML file (it must start with %YAML:1.0)"},
-      {"K_1: !!opencv-matrix", "K_1: [1, 2]\nX: !!opencv-matrix", NULL, "K_1 is not an opencv-matrix"},
-      {NULL, NULL, "%YAML:1.0\n---\nT_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., 3.]\n",
+      {"%YAML:1.0\n", "", NULL,
+       "calib/intri.yml: not an OpenCV YAML file (it must start with %YAML:1.0)"},
+      {"K_1: !!opencv-matrix", "K_1: [1, 2]\nX: !!opencv-matrix", NULL,
+       "K_1 is not an opencv-matrix"},
+      {NULL, NULL,
+       "%YAML:1.0\n---\nT_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., "
+       "3.]\n",
        "calib/extri.yml: camera \"1\": neither R_1 nor Rot_1"},
-      {NULL, NULL, "%YAML:1.0\n---\nR_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., 3.]\n",
+      {NULL, NULL,
+       "%YAML:1.0\n---\nR_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., "
+       "3.]\n",
        "calib/extri.yml: camera \"1\": no key T_1"},
-      {NULL, NULL, "%YAML:1.0\n---\nRot_1: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [1., 0., 0., 0., 2., 0., 0., 0., 1.]\n"
+      {NULL, NULL,
+       "%YAML:1.0\n---\nRot_1: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [1., 0., "
+       "0., 0., 2., 0., 0., 0., 1.]\n"
        "T_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., 3.]\n",
        "camera \"1\": Rot_1 is not a rotation matrix"},
-      {NULL, NULL, "%YAML:1.0\n---\nR_1: !!opencv-matrix\n  rows: 2\n  cols: 1\n  dt: d\n  data: [1., 2.]\n"
+      {NULL, NULL,
+       "%YAML:1.0\n---\nR_1: !!opencv-matrix\n  rows: 2\n  cols: 1\n  dt: d\n  data: [1., 2.]\n"
        "T_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., 3.]\n",
        "camera \"1\": R_1 is 2x1, not 3x1"},
-      {NULL, NULL, "%YAML:1.0\n---\nR_1: [ 1, 2, 3 ]\n  bad: {\n", "calib/extri.yml: YAML parse error"},
+      {NULL, NULL, "%YAML:1.0\n---\nR_1: [ 1, 2, 3 ]\n  bad: {\n",
+       "calib/extri.yml: YAML parse error"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     char *intri = cases[i].intri_find ? replaced(INTRI, cases[i].intri_find, cases[i].intri_repl)
@@ -224,8 +238,8 @@ static void test_rejected(void **state) {
   const char *shapes[] = {"cols: 4\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002]",
                           "cols: 8\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0., 0., 0., 0.]"};
   for (int i = 0; i < 2; i++) {
-    char *intri = replaced(INTRI, "cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0.]",
-                           shapes[i]);
+    char *intri =
+        replaced(INTRI, "cols: 5\n  dt: d\n  data: [-0.1, 0.01, 0.001, 0.002, 0.]", shapes[i]);
     hfc_camyaml_set *s;
     HFC_ASSERT_OK(parse_pair(intri, good_extri, &s));
     HFC_ASSERT_NEAR(s->cameras[0].K.dist[3], 0.002, 0);
@@ -248,7 +262,8 @@ static void test_colmap_conversion(void **state) {
   s->cameras[2].K.fy = s->cameras[2].K.fx;
   memset(s->cameras[2].K.dist, 0, sizeof s->cameras[2].K.dist); /* fits SIMPLE_PINHOLE */
   hfc_colmap_model *m;
-  HFC_ASSERT_FAILS_WITH(hfc_camyaml_to_colmap(s, NULL, &m), "camera \"04\": no image size (H_04, W_04)");
+  HFC_ASSERT_FAILS_WITH(hfc_camyaml_to_colmap(s, NULL, &m),
+                        "camera \"04\": no image size (H_04, W_04)");
   hfc_camyaml_conv_opts o = hfc_camyaml_conv_opts_default();
   o.default_width = 1920;
   o.default_height = 1080;
@@ -287,7 +302,8 @@ static void test_colmap_conversion(void **state) {
   hfc_colmap_model_free(m2);
   /* A forced model that cannot hold k3 is refused. */
   o.colmap_model = HFC_CAMERA_OPENCV;
-  HFC_ASSERT_FAILS_WITH(hfc_camyaml_to_colmap(s, &o, &m2), "camera \"01\": camera model OPENCV cannot hold");
+  HFC_ASSERT_FAILS_WITH(hfc_camyaml_to_colmap(s, &o, &m2),
+                        "camera \"01\": camera model OPENCV cannot hold");
 
   /* Naming rules. */
   free(m->images[0].name);
@@ -339,7 +355,8 @@ static void test_real_opencv_calibration(void **state) {
   HFC_ASSERT_OK(hfc_cvyaml_get_int(y, "image_height", &h));
   HFC_ASSERT_FAILS_WITH(hfc_cvyaml_get_matrix(y, "camera_matrix", 8, K, &r, &c), "at most 8");
   HFC_ASSERT_FAILS_WITH(hfc_cvyaml_get_int(y, "square_size", &w), "square_size is not an integer");
-  HFC_ASSERT_FAILS_WITH(hfc_cvyaml_get_matrix(y, "nokey", 9, K, &r, &c), "left_intrinsics.yml: no key nokey");
+  HFC_ASSERT_FAILS_WITH(hfc_cvyaml_get_matrix(y, "nokey", 9, K, &r, &c),
+                        "left_intrinsics.yml: no key nokey");
   hfc_cvyaml_free(y);
   free(text);
   /* The published values (README of the data folder). */
@@ -384,9 +401,11 @@ static void test_real_opencv_calibration(void **state) {
     HFC_ASSERT_OK(hfc_camera_get_intrinsics(&m2->cameras[i].cam, "c", &Kc));
     hfc_rot_quat_to_matrix(m2->images[i].qvec, Rq);
     assert_int_equal(hfc_camera_project_world(&s->cameras[i].K, s->cameras[i].R, s->cameras[i].t,
-                                              X0, uv_cv, NULL, NULL, NULL, NULL), 0);
+                                              X0, uv_cv, NULL, NULL, NULL, NULL),
+                     0);
     assert_int_equal(hfc_camera_project_world(&Kc, Rq, m2->images[i].tvec, X0, uv_colmap, NULL,
-                                              NULL, NULL, NULL), 0);
+                                              NULL, NULL, NULL),
+                     0);
     HFC_ASSERT_NEAR(uv_colmap[0] - uv_cv[0], 0.5, 1e-9);
     HFC_ASSERT_NEAR(uv_colmap[1] - uv_cv[1], 0.5, 1e-9);
     assert_true(uv_cv[0] > 0 && uv_cv[0] < 640 && uv_cv[1] > 0 && uv_cv[1] < 480);
@@ -435,9 +454,12 @@ static void test_shim_writer(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_round_trip),        cmocka_unit_test(test_easymocap_file),
-      cmocka_unit_test(test_rejected),          cmocka_unit_test(test_colmap_conversion),
-      cmocka_unit_test(test_real_opencv_calibration), cmocka_unit_test(test_shim_writer),
+      cmocka_unit_test(test_round_trip),
+      cmocka_unit_test(test_easymocap_file),
+      cmocka_unit_test(test_rejected),
+      cmocka_unit_test(test_colmap_conversion),
+      cmocka_unit_test(test_real_opencv_calibration),
+      cmocka_unit_test(test_shim_writer),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -141,9 +141,10 @@ static void test_text_round_trip(void **state) {
     assert_int_equal(n1[f], n2[f]);
     assert_memory_equal(t1[f], t2[f], n1[f]);
   }
-  assert_non_null(strstr(t1[0], "# Camera list with one line of data per camera:\n"
-                                "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
-                                "# Number of cameras: 6\n10 SIMPLE_PINHOLE 640 480 "));
+  assert_non_null(strstr(t1[0],
+                         "# Camera list with one line of data per camera:\n"
+                         "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+                         "# Number of cameras: 6\n10 SIMPLE_PINHOLE 640 480 "));
   assert_non_null(strstr(t1[1], "# Number of images: 7, mean observations per image: "));
   assert_non_null(strstr(t1[2], "# Number of points: 40, mean track length: 2.97"));
   for (int f = 0; f < 3; f++) {
@@ -208,10 +209,10 @@ static void test_binary_round_trip(void **state) {
   char *buf;
   size_t n;
   HFC_ASSERT_OK(hfc_colmap_serialize(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, &buf, &n));
-  static const unsigned char want[] = {
-      1, 0, 0, 0, 0, 0, 0, 0,  7, 0, 0, 0,  0, 0, 0, 0,  2, 0, 0, 0, 0, 0, 0, 0,
-      3, 0, 0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0, 0xf0, 0x3f,  0, 0, 0, 0, 0, 0, 0xe0, 0x3f,
-      0, 0, 0, 0, 0, 0, 0xe0, 0x3f};
+  static const unsigned char want[] = {1, 0, 0, 0, 0,    0,    0, 0, 7, 0, 0,    0,    0,    0,
+                                       0, 0, 2, 0, 0,    0,    0, 0, 0, 0, 3,    0,    0,    0,
+                                       0, 0, 0, 0, 0,    0,    0, 0, 0, 0, 0xf0, 0x3f, 0,    0,
+                                       0, 0, 0, 0, 0xe0, 0x3f, 0, 0, 0, 0, 0,    0,    0xe0, 0x3f};
   assert_int_equal(n, sizeof want);
   assert_memory_equal(buf, want, n);
   free(buf);
@@ -250,7 +251,7 @@ static void test_locale_independent(void **state) {
   size_t n[3];
   hfc_colmap_model *b = reparse(m, HFC_COLMAP_TEXT, t, n);
   assert_models_equal(m, b);
-  assert_null(strchr(t[0] + 100, ','));  /* past the header, no decimal comma anywhere */
+  assert_null(strchr(t[0] + 100, ',')); /* past the header, no decimal comma anywhere */
   assert_non_null(strstr(t[1], " 0."));
   setlocale(LC_NUMERIC, "C");
   for (int f = 0; f < 3; f++) free(t[f]);
@@ -260,7 +261,8 @@ static void test_locale_independent(void **state) {
 
 /* ---- corrupt text ---- */
 
-static const char *CAMS_OK = "1 PINHOLE 640 480 500 500 320 240\n2 SIMPLE_RADIAL 64 48 50 32 24 0.1\n";
+static const char *CAMS_OK =
+    "1 PINHOLE 640 480 500 500 320 240\n2 SIMPLE_RADIAL 64 48 50 32 24 0.1\n";
 static const char *IMGS_OK =
     "1 1 0 0 0 0 0 0 1 a.jpg\n10 20 5 30 40 -1\n2 1 0 0 0 0 0 1 2 b.jpg\n11 21 5\n";
 static const char *PTS_OK = "5 1 2 3 255 0 0 0.5 1 0 2 0\n";
@@ -293,49 +295,79 @@ static void test_corrupt_text(void **state) {
       /* cameras.txt */
       {"# h\n\n1 PINHOLE 640 480 500 500 320\n", "", "",
        "sparse/cameras.txt:3: PINHOLE needs 4 parameters, got 3"},
-      {"1 PINHOLE 640 480 500 500 320 240 7\n", "", "", "cameras.txt:1: PINHOLE needs 4 parameters, got 5"},
+      {"1 PINHOLE 640 480 500 500 320 240 7\n", "", "",
+       "cameras.txt:1: PINHOLE needs 4 parameters, got 5"},
       {"1 FOO 640 480 1 2 3\n", "", "", "cameras.txt:1: unknown camera model \"FOO\""},
       {"1 OPENCV_FISHEYE 640 480 1 2 3 4 5 6 7 8\n", "", "",
        "cameras.txt:1: camera model OPENCV_FISHEYE is not supported"},
-      {"1 PINHOLE 640 480 500 nan 320 240\n", "", "", "cameras.txt:1: PARAMS[1]: \"nan\" is not a finite"},
+      {"1 PINHOLE 640 480 500 nan 320 240\n", "", "",
+       "cameras.txt:1: PARAMS[1]: \"nan\" is not a finite"},
       {"1 PINHOLE 640 480 500 1e999 320 240\n", "", "", "PARAMS[1]: \"1e999\" is not a finite"},
-      {"1 PINHOLE 640 480 500 5o0 320 240\n", "", "", "cameras.txt:1: PARAMS[1]: \"5o0\" is not a number"},
+      {"1 PINHOLE 640 480 500 5o0 320 240\n", "", "",
+       "cameras.txt:1: PARAMS[1]: \"5o0\" is not a number"},
       {"1 PINHOLE 640 480 500 5,5 320 240\n", "", "", "\"5,5\" is not a number"},
-      {"1 PINHOLE -640 480 500 500 320 240\n", "", "", "cameras.txt:1: WIDTH: \"-640\" is out of range"},
-      {"1 PINHOLE 0 480 500 500 320 240\n", "", "", "cameras.txt:1: image size 0x480 is not positive"},
-      {"1 PINHOLE 640 4294967296 500 500 320 240\n", "", "", "HEIGHT: \"4294967296\" is out of range"},
+      {"1 PINHOLE -640 480 500 500 320 240\n", "", "",
+       "cameras.txt:1: WIDTH: \"-640\" is out of range"},
+      {"1 PINHOLE 0 480 500 500 320 240\n", "", "",
+       "cameras.txt:1: image size 0x480 is not positive"},
+      {"1 PINHOLE 640 4294967296 500 500 320 240\n", "", "",
+       "HEIGHT: \"4294967296\" is out of range"},
       {"x PINHOLE 640 480 500 500 320 240\n", "", "", "CAMERA_ID: \"x\" is not an integer"},
-      {"4294967296 PINHOLE 640 480 500 500 320 240\n", "", "", "CAMERA_ID: \"4294967296\" is out of range"},
-      {"1 PINHOLE 640 480 -500 500 320 240\n", "", "", "cameras.txt:1: focal length must be positive"},
+      {"4294967296 PINHOLE 640 480 500 500 320 240\n", "", "",
+       "CAMERA_ID: \"4294967296\" is out of range"},
+      {"1 PINHOLE 640 480 -500 500 320 240\n", "", "",
+       "cameras.txt:1: focal length must be positive"},
       {"1 PINHOLE\n", "", "", "cameras.txt:1: missing WIDTH"},
       {"1 PINHOLE 640 480 500 500 320 240\n\n1 PINHOLE 640 480 500 500 320 240\n", "", "",
        "cameras.txt:3: duplicate camera_id 1 (first at line 1)"},
-      {"1 FULL_OPENCV 640 480 1 1 1 1 0 0 0 0 0 0 0\n", "", "", "FULL_OPENCV needs 12 parameters, got 11"},
+      {"1 FULL_OPENCV 640 480 1 1 1 1 0 0 0 0 0 0 0\n", "", "",
+       "FULL_OPENCV needs 12 parameters, got 11"},
       /* images.txt */
-      {CAMS_OK, "1 1 0 0 0 0 0 0 3 a.jpg\n\n", "", "images.txt:1: image_id 1 refers to camera_id 3, which does not exist"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 3 a.jpg\n\n", "",
+       "images.txt:1: image_id 1 refers to camera_id 3, which does not exist"},
       {CAMS_OK, "1 nan 0 0 0 0 0 0 1 a.jpg\n\n", "", "images.txt:1: QW: \"nan\" is not a finite"},
       {CAMS_OK, "1 1 0 0 0 0 inf 0 1 a.jpg\n\n", "", "images.txt:1: TY: \"inf\" is not a finite"},
-      {CAMS_OK, "1 0 0 0 0 0 0 0 1 a.jpg\n\n", "", "images.txt:1: image_id 1: quaternion has zero norm"},
+      {CAMS_OK, "1 0 0 0 0 0 0 0 1 a.jpg\n\n", "",
+       "images.txt:1: image_id 1: quaternion has zero norm"},
       {CAMS_OK, "1 1 0 0 0 0 0 0 1\n\n", "", "images.txt:1: missing NAME"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 my image.jpg\n\n", "", "images.txt:1: unexpected \"image.jpg\" after NAME"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n1 2\n", "", "images.txt:2: POINTS2D: 2 values are not (X, Y, POINT3D_ID) triples"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n2 1 0 0 0 0 0 0 1 b.jpg\n", "", "images.txt:2: POINTS2D: 10 values"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n1 2 3.5\n", "", "images.txt:2: POINT3D_ID: \"3.5\" is not an integer"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n1 2 -2\n", "", "images.txt:1: image_id 1: point2D 0 has point3D_id -2"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n\n1 1 0 0 0 0 0 0 1 b.jpg\n\n", "", "images.txt:3: duplicate image_id 1 (first at line 1)"},
-      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n\n2 1 0 0 0 0 0 0 1 a.jpg\n\n", "", "images.txt:3: duplicate image name a.jpg (first at line 1)"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 my image.jpg\n\n", "",
+       "images.txt:1: unexpected \"image.jpg\" after NAME"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n1 2\n", "",
+       "images.txt:2: POINTS2D: 2 values are not (X, Y, POINT3D_ID) triples"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n2 1 0 0 0 0 0 0 1 b.jpg\n", "",
+       "images.txt:2: POINTS2D: 10 values"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n1 2 3.5\n", "",
+       "images.txt:2: POINT3D_ID: \"3.5\" is not an integer"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n1 2 -2\n", "",
+       "images.txt:1: image_id 1: point2D 0 has point3D_id -2"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n\n1 1 0 0 0 0 0 0 1 b.jpg\n\n", "",
+       "images.txt:3: duplicate image_id 1 (first at line 1)"},
+      {CAMS_OK, "1 1 0 0 0 0 0 0 1 a.jpg\n\n2 1 0 0 0 0 0 0 1 a.jpg\n\n", "",
+       "images.txt:3: duplicate image name a.jpg (first at line 1)"},
       /* points3D.txt */
-      {CAMS_OK, IMGS_OK, "5 1 2 3 256 0 0 0.5 1 0 2 0\n", "points3D.txt:1: R: \"256\" is out of range"},
-      {CAMS_OK, IMGS_OK, "5 1 2 nan 255 0 0 0.5 1 0 2 0\n", "points3D.txt:1: Z: \"nan\" is not a finite"},
-      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2\n", "points3D.txt:1: TRACK: 3 values are not (IMAGE_ID, POINT2D_IDX) pairs"},
-      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 3 0\n", "points3D.txt:1: point3D_id 5: track refers to image_id 3, which does not exist"},
-      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2 1\n", "points3D.txt:1: point3D_id 5: track refers to point2D 1 of image_id 2, which has 1 2D points"},
-      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2 0 1 0\n", "point3D_id 5: track lists (1, 0) twice"},
-      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0\n", "points3D.txt:1: point3D_id 5: track lacks (2, 0), whose 2D point refers to it"},
-      {CAMS_OK, IMGS_OK, "", "sparse/points3D.txt: no point3D_id 5, which point2D 0 of image_id 1 refers to"},
-      {CAMS_OK, IMGS_OK, "6 1 2 3 255 0 0 0.5 1 0 2 0\n", "point3D_id 6: track lists (1, 0), but that 2D point refers to point3D_id 5"},
-      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2 0\n5 1 2 3 255 0 0 0.5\n", "points3D.txt:2: duplicate point3D_id 5 (first at line 1)"},
-      {CAMS_OK, IMGS_OK, "-5 1 2 3 255 0 0 0.5\n", "points3D.txt:1: POINT3D_ID: \"-5\" is out of range"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 256 0 0 0.5 1 0 2 0\n",
+       "points3D.txt:1: R: \"256\" is out of range"},
+      {CAMS_OK, IMGS_OK, "5 1 2 nan 255 0 0 0.5 1 0 2 0\n",
+       "points3D.txt:1: Z: \"nan\" is not a finite"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2\n",
+       "points3D.txt:1: TRACK: 3 values are not (IMAGE_ID, POINT2D_IDX) pairs"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 3 0\n",
+       "points3D.txt:1: point3D_id 5: track refers to image_id 3, which does not exist"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2 1\n",
+       "points3D.txt:1: point3D_id 5: track refers to point2D 1 of image_id 2, which has 1 2D "
+       "points"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2 0 1 0\n",
+       "point3D_id 5: track lists (1, 0) twice"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0\n",
+       "points3D.txt:1: point3D_id 5: track lacks (2, 0), whose 2D point refers to it"},
+      {CAMS_OK, IMGS_OK, "",
+       "sparse/points3D.txt: no point3D_id 5, which point2D 0 of image_id 1 refers to"},
+      {CAMS_OK, IMGS_OK, "6 1 2 3 255 0 0 0.5 1 0 2 0\n",
+       "point3D_id 6: track lists (1, 0), but that 2D point refers to point3D_id 5"},
+      {CAMS_OK, IMGS_OK, "5 1 2 3 255 0 0 0.5 1 0 2 0\n5 1 2 3 255 0 0 0.5\n",
+       "points3D.txt:2: duplicate point3D_id 5 (first at line 1)"},
+      {CAMS_OK, IMGS_OK, "-5 1 2 3 255 0 0 0.5\n",
+       "points3D.txt:1: POINT3D_ID: \"-5\" is out of range"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     int rc = parse3(cases[i].cams, cases[i].imgs, cases[i].pts);
@@ -350,21 +382,24 @@ static void test_corrupt_text(void **state) {
   hfc_colmap_model *m;
   HFC_ASSERT_OK(hfc_colmap_model_create(&m));
   const char nul[] = "1 PINHOLE 640 480 500 500 320 240\n2 PIN\0HOLE 1 1 1 1 1 1\n";
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, nul,
-                                         sizeof nul - 1, "c.txt"),
-                        "c.txt:2: NUL byte in a text file");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, nul, sizeof nul - 1, "c.txt"),
+      "c.txt:2: NUL byte in a text file");
   assert_int_equal(m->n_cameras, 0); /* a failed parse leaves nothing behind */
   size_t big = HFC_COLMAP_MAX_LINE + 10;
   char *huge = malloc(big);
   memset(huge, ' ', big);
   memcpy(huge, "# x\n1", 5);
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, huge, big, "c.txt"),
-                        "c.txt:2: line longer than 16777216 bytes");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, huge, big, "c.txt"),
+      "c.txt:2: line longer than 16777216 bytes");
   free(huge);
   /* Order and double parsing are refused. */
-  HFC_ASSERT_OK(hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, CAMS_OK, strlen(CAMS_OK), "c"));
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, CAMS_OK,
-                                         strlen(CAMS_OK), "c"), "already holds cameras");
+  HFC_ASSERT_OK(
+      hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, CAMS_OK, strlen(CAMS_OK), "c"));
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(m, HFC_COLMAP_CAMERAS, HFC_COLMAP_TEXT, CAMS_OK, strlen(CAMS_OK), "c"),
+      "already holds cameras");
   hfc_colmap_model_free(m);
 }
 
@@ -390,9 +425,9 @@ static void test_truncated_binary(void **state) {
       for (int g = 0; g < f && rc >= 0; g++)
         rc = hfc_colmap_parse(t, (hfc_colmap_file)g, HFC_COLMAP_BINARY, buf[g], n[g], labels[g]);
       HFC_ASSERT_OK(rc);
-      HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(t, (hfc_colmap_file)f, HFC_COLMAP_BINARY, buf[f], cut,
-                                             labels[f]),
-                            labels[f]);
+      HFC_ASSERT_FAILS_WITH(
+          hfc_colmap_parse(t, (hfc_colmap_file)f, HFC_COLMAP_BINARY, buf[f], cut, labels[f]),
+          labels[f]);
       tried++;
       hfc_colmap_model_free(t);
     }
@@ -405,26 +440,32 @@ static void test_truncated_binary(void **state) {
   char *c = malloc(n[0] + 1);
   memcpy(c, buf[0], n[0]);
   memset(c, 0xff, 7);
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
-                        "x.bin: truncated: 72057594037927935 cameras need at least 3458764513820540880 bytes, 432 left");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
+      "x.bin: truncated: 72057594037927935 cameras need at least 3458764513820540880 bytes, 432 "
+      "left");
   /* A trailing byte. */
   memcpy(c, buf[0], n[0]);
   c[n[0]] = 0;
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0] + 1, "x.bin"),
-                        "x.bin: 1 unexpected bytes after the last camera");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0] + 1, "x.bin"),
+      "x.bin: 1 unexpected bytes after the last camera");
   /* An unsupported and an unknown model id in the first camera (bytes 12..15). */
   memcpy(c, buf[0], n[0]);
   c[12] = 5;
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
-                        "x.bin: camera 1 of 6 (byte 8): camera model OPENCV_FISHEYE is not supported");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
+      "x.bin: camera 1 of 6 (byte 8): camera model OPENCV_FISHEYE is not supported");
   c[12] = 77;
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
-                        "unknown camera model id 77");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
+      "unknown camera model id 77");
   /* A NaN parameter (first camera's f at bytes 32..39). */
   memcpy(c, buf[0], n[0]);
   memset(c + 32, 0xff, 8);
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
-                        "x.bin: camera 1 of 6 (byte 8): SIMPLE_PINHOLE parameter 1 is not a finite");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, c, n[0], "x.bin"),
+      "x.bin: camera 1 of 6 (byte 8): SIMPLE_PINHOLE parameter 1 is not a finite");
   free(c);
   /* A huge 2D point count in the first image (after id, pose, camera id and name). */
   HFC_ASSERT_OK(hfc_colmap_parse(t, HFC_COLMAP_CAMERAS, HFC_COLMAP_BINARY, buf[0], n[0], "c"));
@@ -449,7 +490,8 @@ static void test_detect_and_write_checks(void **state) {
   (void)state;
   const char *dir = hfc_test_path("partial");
   HFC_ASSERT_OK(hfc_path_mkdirs(dir));
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_detect(dir), "not a COLMAP model (no cameras.txt or cameras.bin)");
+  HFC_ASSERT_FAILS_WITH(hfc_colmap_detect(dir),
+                        "not a COLMAP model (no cameras.txt or cameras.bin)");
   char p[4200];
   snprintf(p, sizeof p, "%s/cameras.txt", dir);
   hfc_test_write_file(p, CAMS_OK, strlen(CAMS_OK));
@@ -471,8 +513,7 @@ static void test_detect_and_write_checks(void **state) {
   bad->images[2].camera_id = bad->cameras[0].camera_id;
   free(bad->images[2].name);
   bad->images[2].name = strdup("with space.jpg");
-  HFC_ASSERT_FAILS_WITH(hfc_colmap_write(out, bad, HFC_COLMAP_BINARY),
-                        "name contains whitespace");
+  HFC_ASSERT_FAILS_WITH(hfc_colmap_write(out, bad, HFC_COLMAP_BINARY), "name contains whitespace");
   hfc_colmap_model_free(bad);
 }
 

@@ -155,12 +155,14 @@ static void test_half_float(void **state) {
   for (uint32_t h = 0; h < 65536; h++) {
     float f = hfc_half_to_float((uint16_t)h);
     uint16_t back = hfc_float_to_half(f);
-    if (isnan(f)) assert_true(isnan(hfc_half_to_float(back)));
-    else assert_int_equal(back, h);
+    if (isnan(f))
+      assert_true(isnan(hfc_half_to_float(back)));
+    else
+      assert_int_equal(back, h);
   }
   HFC_ASSERT_NEAR(hfc_half_to_float(hfc_float_to_half(0.1f)), 0.1, 1e-4);
-  assert_int_equal(hfc_float_to_half(65520.0f), 0x7c00);  /* rounds to infinity */
-  assert_int_equal(hfc_float_to_half(65519.0f), 0x7bff);  /* largest finite */
+  assert_int_equal(hfc_float_to_half(65520.0f), 0x7c00); /* rounds to infinity */
+  assert_int_equal(hfc_float_to_half(65519.0f), 0x7bff); /* largest finite */
   assert_int_equal(hfc_float_to_half(1e-9f), 0);
   assert_int_equal(hfc_float_to_half(-2.0f), 0xc000);
 }
@@ -176,7 +178,7 @@ static const hfc_opt CLI_OPTS[] = {
     {"to", 0, HFC_OPT_CHOICE, &cli_choice, "WHAT", "a mode", "contour|foreground|background", 0, 0},
     {0}};
 static const hfc_tool CLI_TOOL = {"hfc-test", "tests", "hfc-test IN", NULL, "hfc-test x", CLI_OPTS,
-                                  1, 2};
+                                  1,          2};
 
 static int parse(int argc, const char **argv, int *argi) {
   return hfc_cli_parse(&CLI_TOOL, argc, (char **)argv, argi);
@@ -185,8 +187,8 @@ static int parse(int argc, const char **argv, int *argi) {
 static void test_cli_parse(void **state) {
   (void)state;
   int argi;
-  const char *ok[] = {"hfc-test", "-f", "in.png", "--count", "7", "--scale=2.5", "--name", "x",
-                      "--to", "background", "--threads", "1"};
+  const char *ok[] = {"hfc-test", "-f", "in.png", "--count",    "7",         "--scale=2.5",
+                      "--name",   "x",  "--to",   "background", "--threads", "1"};
   HFC_ASSERT_OK(parse(12, ok, &argi));
   assert_int_equal(cli_flag, 1);
   assert_int_equal(cli_int, 7);
@@ -232,9 +234,9 @@ static void progress_body(void) {
   hfc_progress *p = hfc_progress_create("frames", 4);
   hfc_progress_update(p, 1); /* before a second has passed: not drawn */
   sleep(1);
-  hfc_progress_add(p, 2);    /* drawn: 3/4 */
+  hfc_progress_add(p, 2); /* drawn: 3/4 */
   hfc_progress_update(p, 4);
-  hfc_progress_free(p);      /* final line: 4/4 */
+  hfc_progress_free(p); /* final line: 4/4 */
   hfc_progress_force(0);
   p = hfc_progress_create("quiet", 2); /* forced off: never drawn */
   sleep(1);
@@ -305,7 +307,8 @@ static void test_image_sample(void **state) {
   HFC_ASSERT_NEAR(hfc_image_sample_f32(f16, 0, HFC_PIXEL_F16), 1.0, 0.0);
   HFC_ASSERT_NEAR(hfc_image_sample_f32(f16, 1, HFC_PIXEL_F16), 0.5, 0.0);
   assert_true(isinf(hfc_image_sample_f32(f16, 2, HFC_PIXEL_F16)));
-  HFC_ASSERT_NEAR(hfc_image_sample_f32(f32, 0, HFC_PIXEL_F32), -2.5, 0.0); /* data keeps its range */
+  HFC_ASSERT_NEAR(hfc_image_sample_f32(f32, 0, HFC_PIXEL_F32), -2.5,
+                  0.0); /* data keeps its range */
   HFC_ASSERT_NEAR(hfc_image_sample_f32(f32, 1, HFC_PIXEL_F32), 7.0, 0.0);
   assert_true(isnan(hfc_image_sample_f32(f32, 2, HFC_PIXEL_F32)));
 }

@@ -46,8 +46,13 @@ static void brute(const uint8_t *target, int w, int h, double *d) {
 }
 
 static ref ref_make(const uint8_t *fg, int w, int h) {
-  ref r = {w, h, malloc((size_t)w * h), calloc((size_t)w * h, 1), malloc(sizeof(double) * w * h),
-           malloc(sizeof(double) * w * h), malloc(sizeof(double) * w * h)};
+  ref r = {w,
+           h,
+           malloc((size_t)w * h),
+           calloc((size_t)w * h, 1),
+           malloc(sizeof(double) * w * h),
+           malloc(sizeof(double) * w * h),
+           malloc(sizeof(double) * w * h)};
   uint8_t *bg = calloc((size_t)w * h, 1);
   memcpy(r.fg, fg, (size_t)w * h);
   for (int y = 0; y < h; y++)
@@ -76,9 +81,12 @@ static void ref_free(ref *r) {
 /* The documented definition of each mode. */
 static double ref_value(const ref *r, int i, hfc_dt_mode mode, int sgn, double max_d) {
   double v;
-  if (mode == HFC_DT_TO_CONTOUR) v = (sgn && r->fg[i]) ? -r->d_contour[i] : r->d_contour[i];
-  else if (sgn) v = r->fg[i] ? -r->d_bg[i] : r->d_fg[i];
-  else v = mode == HFC_DT_TO_FOREGROUND ? r->d_fg[i] : r->d_bg[i];
+  if (mode == HFC_DT_TO_CONTOUR)
+    v = (sgn && r->fg[i]) ? -r->d_contour[i] : r->d_contour[i];
+  else if (sgn)
+    v = r->fg[i] ? -r->d_bg[i] : r->d_fg[i];
+  else
+    v = mode == HFC_DT_TO_FOREGROUND ? r->d_fg[i] : r->d_bg[i];
   if (max_d > 0 && fabs(v) > max_d) v = v < 0 ? -max_d : max_d;
   return v == 0 ? 0.0 : v;
 }
@@ -214,12 +222,24 @@ static void test_thin_lines(void **state) {
       for (int x = 0; x < w; x++) {
         int on = 0;
         switch (kind) {
-          case 0: on = y == 11; break;                    /* horizontal */
-          case 1: on = x == 17; break;                    /* vertical */
-          case 2: on = x == y + 5; break;                 /* diagonal */
-          case 3: on = x + y == 30; break;                /* anti-diagonal */
-          case 4: on = y == 0 || x == w - 1; break;       /* along the border */
-          case 5: on = (x == 8 || y == 20) && x < 30; break; /* a cross */
+          case 0:
+            on = y == 11;
+            break; /* horizontal */
+          case 1:
+            on = x == 17;
+            break; /* vertical */
+          case 2:
+            on = x == y + 5;
+            break; /* diagonal */
+          case 3:
+            on = x + y == 30;
+            break; /* anti-diagonal */
+          case 4:
+            on = y == 0 || x == w - 1;
+            break; /* along the border */
+          case 5:
+            on = (x == 8 || y == 20) && x < 30;
+            break; /* a cross */
         }
         fg[y * w + x] = (uint8_t)on;
       }
@@ -274,8 +294,7 @@ static void test_thresholds(void **state) {
   hfc_image *ref_mask = mask_u8(fg, w, h), *want;
   hfc_dt_opts o = {HFC_DT_TO_CONTOUR, 1, 0};
   HFC_ASSERT_OK(hfc_dt_compute(ref_mask, &o, &want));
-  static const hfc_pixel_type types[] = {HFC_PIXEL_U8, HFC_PIXEL_U16, HFC_PIXEL_F16,
-                                         HFC_PIXEL_F32};
+  static const hfc_pixel_type types[] = {HFC_PIXEL_U8, HFC_PIXEL_U16, HFC_PIXEL_F16, HFC_PIXEL_F32};
   for (int t = 0; t < 4; t++)
     for (int c = 1; c <= 4; c++) {
       hfc_image *m, *d;
@@ -290,8 +309,7 @@ static void test_thresholds(void **state) {
           int on = fg[y * w + x];
           /* Values straddling the threshold; other channels hold the opposite. */
           double u = hfc_test_rng_uniform(&rng);
-          for (int ch = 0; ch < c; ch++)
-            put_sample(m, x, y, ch, ch == 0 ? on : !on, u);
+          for (int ch = 0; ch < c; ch++) put_sample(m, x, y, ch, ch == 0 ? on : !on, u);
           assert_int_equal(hfc_dt_is_foreground(m, x, y), on);
         }
       HFC_ASSERT_OK(hfc_dt_compute(m, &o, &d));
@@ -332,7 +350,8 @@ static void test_threads_deterministic(void **state) {
           if (mode == HFC_DT_TO_CONTOUR)
             t = fg[i] && ((x > 0 && !fg[i - 1]) || (x + 1 < w && !fg[i + 1]) ||
                           (y > 0 && !fg[i - w]) || (y + 1 < h && !fg[i + w]));
-          else t = fg[i] != on; /* signed background mode: distance to the other side */
+          else
+            t = fg[i] != on; /* signed background mode: distance to the other side */
           if (mode == HFC_DT_TO_FOREGROUND) t = fg[i];
           if (t) best = fmin(best, (double)(x - px) * (x - px) + (double)(y - py) * (y - py));
         }
@@ -459,9 +478,12 @@ static int report(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_random_masks),     cmocka_unit_test(test_degenerate_masks),
-      cmocka_unit_test(test_thin_lines),       cmocka_unit_test(test_thresholds),
-      cmocka_unit_test(test_threads_deterministic), cmocka_unit_test(test_large),
+      cmocka_unit_test(test_random_masks),
+      cmocka_unit_test(test_degenerate_masks),
+      cmocka_unit_test(test_thin_lines),
+      cmocka_unit_test(test_thresholds),
+      cmocka_unit_test(test_threads_deterministic),
+      cmocka_unit_test(test_large),
       cmocka_unit_test(test_bad_arguments),
   };
   return cmocka_run_group_tests(tests, NULL, report);

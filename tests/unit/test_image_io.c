@@ -31,10 +31,18 @@ static hfc_image *pattern_noise(int w, int h, int c, hfc_pixel_type t, uint64_t 
                    noise * (hfc_test_rng_uniform(&rng) - 0.5);
         size_t i = (size_t)x * (size_t)c + (size_t)k;
         switch (t) {
-          case HFC_PIXEL_U8: ((uint8_t *)row)[i] = (uint8_t)lrint(v * 255); break;
-          case HFC_PIXEL_U16: ((uint16_t *)row)[i] = (uint16_t)lrint(v * 65535); break;
-          case HFC_PIXEL_F16: ((uint16_t *)row)[i] = hfc_float_to_half((float)v); break;
-          case HFC_PIXEL_F32: ((float *)row)[i] = (float)v; break;
+          case HFC_PIXEL_U8:
+            ((uint8_t *)row)[i] = (uint8_t)lrint(v * 255);
+            break;
+          case HFC_PIXEL_U16:
+            ((uint16_t *)row)[i] = (uint16_t)lrint(v * 65535);
+            break;
+          case HFC_PIXEL_F16:
+            ((uint16_t *)row)[i] = hfc_float_to_half((float)v);
+            break;
+          case HFC_PIXEL_F32:
+            ((float *)row)[i] = (float)v;
+            break;
         }
       }
   }
@@ -365,7 +373,7 @@ static void test_convert_channels(void **state) {
   assert_memory_equal(q + 4, px + 3, 3);
   assert_int_equal(q[7], 255);
   q = NULL;
-  ((uint8_t *)rgba->data)[11] = 77; /* alpha of the third pixel */
+  ((uint8_t *)rgba->data)[11] = 77;                        /* alpha of the third pixel */
   HFC_ASSERT_OK(hfc_image_convert_channels(rgba, 2, &ga)); /* luma + alpha */
   q = ga->data;
   assert_int_equal(q[4], ((uint8_t *)g->data)[2]);
@@ -542,7 +550,8 @@ static void test_corrupt_inputs(void **state) {
   free(buf);
   hfc_image *r = NULL;
   HFC_ASSERT_FAILS_WITH(hfc_image_read(path, &r), "really_jpeg.png: not a PNG file");
-  assert_string_equal(strstr(hfc_error_message(), "really_jpeg.png"), "really_jpeg.png: not a PNG file");
+  assert_string_equal(strstr(hfc_error_message(), "really_jpeg.png"),
+                      "really_jpeg.png: not a PNG file");
   /* Empty, missing, a folder. */
   snprintf(path, sizeof path, "%s/empty.png", hfc_test_tmpdir());
   hfc_test_write_file(path, "", 0);

@@ -8,7 +8,8 @@
  *                pixels with 0 < alpha_gt < 1 and both pixels of every horizontally or
  *                vertically adjacent pair across which M_gt changes (the 0.5 contour).
  * Targets: IoU >= 0.99 and band MAE <= 0.02 on every case; the JPEG case meets the IoU
- * target and is held to a looser MAE bound (see the case table). Measured values are printed for the report. */
+ * target and is held to a looser MAE bound (see the case table). Measured values are printed for
+ * the report. */
 #include "hfc_test.h"
 
 #include <math.h>
@@ -149,11 +150,12 @@ static void test_acceptance(void **state) {
     assert_mask_matches_alpha(&r);
     metrics m = measure(fr.alpha, r.alpha);
     int ok = m.iou >= kc->min_iou && m.band_mae <= kc->max_mae;
-    print_message("key case %-32s %4dpx outfit %d blur %4.1f noise %.3f spill %.2f%s: "
-                  "IoU %.4f (>= %.3f)  band MAE %.4f (<= %.3f, %ld px)%s\n",
-                  kc->name, (int)kc->size, fr.outfit, fr.motion_blur, fr.noise_sigma, fr.spill,
-                  kc->jpeg ? " jpeg85" : "", m.iou, kc->min_iou, m.band_mae, kc->max_mae,
-                  m.band_px, ok ? "" : "  FAIL");
+    print_message(
+        "key case %-32s %4dpx outfit %d blur %4.1f noise %.3f spill %.2f%s: "
+        "IoU %.4f (>= %.3f)  band MAE %.4f (<= %.3f, %ld px)%s\n",
+        kc->name, (int)kc->size, fr.outfit, fr.motion_blur, fr.noise_sigma, fr.spill,
+        kc->jpeg ? " jpeg85" : "", m.iou, kc->min_iou, m.band_mae, kc->max_mae, m.band_px,
+        ok ? "" : "  FAIL");
     failures += !ok;
     hfc_key_result_free(&r);
     hfc_image_free(img);
@@ -200,7 +202,9 @@ typedef struct scene {
 } scene;
 
 /* Uniform noise of std 0.008. */
-static float noise(hfc_test_rng *r) { return 0.008f * 1.732f * (float)(hfc_test_rng_uniform(r) * 2 - 1); }
+static float noise(hfc_test_rng *r) {
+  return 0.008f * 1.732f * (float)(hfc_test_rng_uniform(r) * 2 - 1);
+}
 
 static const float SCREEN[3] = {0.22f, 0.66f, 0.26f};
 
@@ -263,13 +267,13 @@ static void test_enclosed_regions(void **state) {
   const float forest[3] = {0.13f, 0.33f, 0.17f}; /* dark green cloth, half the screen's light */
   for (int fill = 0; fill <= 1; fill++) {
     scene s = scene_new(200, 200, 3);
-    paint(&s, 60, 40, 140, 170, grey, 1);    /* torso */
-    paint(&s, 80, 70, 120, 130, forest, 1);  /* enclosed dark green panel */
-    paint(&s, 150, 60, 190, 64, grey, 1);    /* a ring: top, bottom, left, right bars... */
+    paint(&s, 60, 40, 140, 170, grey, 1);   /* torso */
+    paint(&s, 80, 70, 120, 130, forest, 1); /* enclosed dark green panel */
+    paint(&s, 150, 60, 190, 64, grey, 1);   /* a ring: top, bottom, left, right bars... */
     paint(&s, 150, 96, 190, 100, grey, 1);
     paint(&s, 150, 60, 154, 100, grey, 1);
     paint(&s, 186, 60, 190, 100, grey, 1);
-    paint(&s, 140, 78, 150, 82, grey, 1);    /* ...joined to the torso */
+    paint(&s, 140, 78, 150, 82, grey, 1); /* ...joined to the torso */
     hfc_key_opts ko = hfc_key_opts_default();
     ko.fill_holes = fill;
     hfc_key_result r;
@@ -277,7 +281,7 @@ static void test_enclosed_regions(void **state) {
     assert_mask_matches_alpha(&r);
     assert_int_equal(count_mask(r.mask, 80, 70, 120, 130), 40 * 60); /* no hole in the panel */
     HFC_ASSERT_NEAR(mean_alpha(r.alpha, 80, 70, 120, 130), 1.0, 1e-6);
-    assert_int_equal(count_mask(r.mask, 157, 67, 183, 93), 0);       /* the ring's gap is open */
+    assert_int_equal(count_mask(r.mask, 157, 67, 183, 93), 0); /* the ring's gap is open */
     HFC_ASSERT_NEAR(mean_alpha(r.alpha, 157, 67, 183, 93), 0.0, 1e-6);
     metrics m = measure(s.truth, r.alpha);
     HFC_ASSERT_NEAR(m.iou, 1.0, 0.01);
@@ -346,7 +350,8 @@ static void test_garbage_mask(void **state) {
   HFC_ASSERT_NEAR(m.iou, 1.0, 0.01);
   hfc_key_result_free(&r);
   HFC_ASSERT_OK(hfc_image_create(64, 48, 1, HFC_PIXEL_U8, &g_small));
-  HFC_ASSERT_FAILS_WITH(hfc_key_compute(s.img, g_small, &ko, "b.png", &r), "64x48 does not match b.png (160x120)");
+  HFC_ASSERT_FAILS_WITH(hfc_key_compute(s.img, g_small, &ko, "b.png", &r),
+                        "64x48 does not match b.png (160x120)");
   assert_null(r.alpha);
   hfc_image_free(g);
   hfc_image_free(g_small);
@@ -373,7 +378,8 @@ static void test_despill(void **state) {
   long changed = 0, fg = 0;
   double reduced = 0;
   for (int32_t y = 0; y < 256; y++) {
-    const float *a = hfc_image_row(r.alpha, y), *p = hfc_image_row(src, y), *q = hfc_image_row(d, y);
+    const float *a = hfc_image_row(r.alpha, y), *p = hfc_image_row(src, y),
+                *q = hfc_image_row(d, y);
     for (int32_t x = 0; x < 256; x++) {
       const float *s3 = p + x * 3, *d3 = q + x * 3;
       if (a[x] == 0) {

@@ -14,9 +14,8 @@
  * entry per corner, a normal pool of two entries, and colours. */
 static hfc_mesh *grid(void) {
   hfc_mesh *m;
-  HFC_ASSERT_OK(hfc_mesh_create(6, 2, 8,
-                                HFC_MESH_COLORS | HFC_MESH_FACE_TEXCOORDS | HFC_MESH_FACE_NORMALS,
-                                &m));
+  HFC_ASSERT_OK(hfc_mesh_create(
+      6, 2, 8, HFC_MESH_COLORS | HFC_MESH_FACE_TEXCOORDS | HFC_MESH_FACE_NORMALS, &m));
   for (int i = 0; i < 6; i++) {
     m->positions[3 * i] = (float)(i % 3);
     m->positions[3 * i + 1] = (float)(i / 3);
@@ -109,7 +108,8 @@ static void test_triangulate(void **state) {
       u[k] = b[k] - a[k];
       v[k] = c[k] - a[k];
     }
-    double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2], z = u[0] * v[1] - u[1] * v[0];
+    double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2],
+           z = u[0] * v[1] - u[1] * v[0];
     area += 0.5 * sqrt(x * x + y * y + z * z);
   }
   /* Each quad is a parallelogram spanned by (1, 0, 0.5) and (0, 1, 1.5). */
@@ -139,7 +139,8 @@ static void test_validate(void **state) {
   m->face_texcoords[2] = HFC_MESH_NONE; /* allowed */
   HFC_ASSERT_OK(hfc_mesh_validate(m, "g.obj"));
   m->positions[13] = NAN;
-  HFC_ASSERT_FAILS_WITH(hfc_mesh_validate(m, "g.ply"), "g.ply: vertex 4 has a non-finite coordinate");
+  HFC_ASSERT_FAILS_WITH(hfc_mesh_validate(m, "g.ply"),
+                        "g.ply: vertex 4 has a non-finite coordinate");
   m->positions[13] = INFINITY;
   HFC_ASSERT_FAILS_WITH(hfc_mesh_validate(m, "g.ply"), "vertex 4 has a non-finite coordinate");
   m->positions[13] = 1;

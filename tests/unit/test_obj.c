@@ -25,13 +25,13 @@ static void test_forms(void **state) {
       "v 0 0 0\r\nv 1 0 0 1.0\r\nv 1 1 0\r\nv 0 1 0   # trailing comment\r\n"
       "vt 0 0\r\nvt 1 0\r\nvt 1 1 0\r\nvt 0.5\r\n"
       "vn 0 0 1\r\nvn 0 0 -1\r\n"
-      "f 1 2 3\r\n"                       /* before any group: group "" */
+      "f 1 2 3\r\n" /* before any group: group "" */
       "g quad extra_name\r\nusemtl skin\r\ns 1\r\n"
       "f 1/1 2/2 3/3 4/4\r\n"
       "o other\r\n"
-      "f 1//1 2//2 \\\r\n 3//1\r\n"       /* continued line */
+      "f 1//1 2//2 \\\r\n 3//1\r\n" /* continued line */
       "g quad\r\n"
-      "f -4/-4/-2 -3/-3/-1 -2/-2/-2\r\n"  /* relative indices */
+      "f -4/-4/-2 -3/-3/-1 -2/-2/-2\r\n" /* relative indices */
       "l 1 2\r\np 3\r\n";
   hfc_mesh *m;
   HFC_ASSERT_OK(parse_str(text, &m));
@@ -114,7 +114,8 @@ static void test_hostile(void **state) {
   HFC_ASSERT_FAILS_WITH(parse_str("vt inf 0\n", &m), "texture coordinate 0 is not finite");
   /* A PNG named .obj. */
   static const uint8_t png[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13};
-  HFC_ASSERT_FAILS_WITH(hfc_obj_parse(png, sizeof png, "x.obj", &m), "x.obj:1: not a text OBJ file");
+  HFC_ASSERT_FAILS_WITH(hfc_obj_parse(png, sizeof png, "x.obj", &m),
+                        "x.obj:1: not a text OBJ file");
   /* Continuation lines report the line the statement starts on. */
   HFC_ASSERT_FAILS_WITH(parse_str(WITH("f 1 \\\n 2 \\\n 7\n"), &m), "x.obj:4: face index 7");
   HFC_ASSERT_FAILS_WITH(parse_str(WITH("f 1 2 3\nf 1 2 4\n"), &m), "x.obj:5: face index 4");
@@ -125,10 +126,11 @@ static void test_round_trip(void **state) {
   (void)state;
   /* Two groups, texcoord and normal pools, colours. */
   hfc_test_rng rng = {11};
-  const char *text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
-                     "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nvn 0 0 -1\n"
-                     "g base plate\nf 1/1/2 4/4/2 3/3/2 2/2/2\ng roof top\n"
-                     "f 1/1/1 2/2/1 5/3/1\nf 2/2/1 3/3/1 5/4/1\nf 3//1 4//1 5//1\nf 4 1 5\n";
+  const char *text =
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
+      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nvn 0 0 -1\n"
+      "g base plate\nf 1/1/2 4/4/2 3/3/2 2/2/2\ng roof top\n"
+      "f 1/1/1 2/2/1 5/3/1\nf 2/2/1 3/3/1 5/4/1\nf 3//1 4//1 5//1\nf 4 1 5\n";
   hfc_mesh *m, *r;
   HFC_ASSERT_OK(parse_str(text, &m));
   for (int i = 0; i < 15; i++) m->positions[i] += (float)(hfc_test_rng_uniform(&rng) * 1e-3);
@@ -143,7 +145,8 @@ static void test_round_trip(void **state) {
   HFC_ASSERT_OK(hfc_obj_write(path, m));
   HFC_ASSERT_OK(hfc_mesh_read(path, &r));
   assert_int_equal(r->n_vertices, 5);
-  for (int i = 0; i < 15; i++) HFC_ASSERT_NEAR(r->positions[i], m->positions[i], 1e-6 * fabs(m->positions[i]));
+  for (int i = 0; i < 15; i++)
+    HFC_ASSERT_NEAR(r->positions[i], m->positions[i], 1e-6 * fabs(m->positions[i]));
   assert_memory_equal(r->colors, m->colors, 20);
   assert_int_equal(r->n_faces, 5);
   assert_memory_equal(r->face_offsets, m->face_offsets, 6 * 4);
@@ -253,8 +256,8 @@ static void test_makehuman(void **state) {
     const char *name;
     size_t nv, nf;
   } groups[] = {{"helper-tongue", 226, 224}, {"helper-tights", 2674, 2650},
-                {"helper-skirt", 720, 684},   {"helper-hair", 428, 198},
-                {"joint-pelvis", 8, 6},       {"helper-r-eyelashes-2", 65, 48}};
+                {"helper-skirt", 720, 684},  {"helper-hair", 428, 198},
+                {"joint-pelvis", 8, 6},      {"helper-r-eyelashes-2", 65, 48}};
   for (size_t i = 0; i < sizeof groups / sizeof groups[0]; i++) {
     hfc_mesh *g;
     HFC_ASSERT_OK(hfc_mesh_extract_group(m, groups[i].name, &g, NULL));
@@ -329,8 +332,8 @@ static void test_ict_facekit(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_forms),     cmocka_unit_test(test_hostile),
-      cmocka_unit_test(test_round_trip), cmocka_unit_test(test_makehuman),
+      cmocka_unit_test(test_forms),       cmocka_unit_test(test_hostile),
+      cmocka_unit_test(test_round_trip),  cmocka_unit_test(test_makehuman),
       cmocka_unit_test(test_ict_facekit),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

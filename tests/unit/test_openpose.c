@@ -18,9 +18,12 @@ static void put_array(char *buf, size_t cap, int n, double base, const char *con
   len += (size_t)snprintf(buf + len, cap - len, "[");
   for (int i = 0; i < n; i++) {
     int k = i / 3;
-    if (i % 3 == 0) len += (size_t)snprintf(buf + len, cap - len, "%s%g", i ? "," : "", base + k);
-    else if (i % 3 == 1) len += (size_t)snprintf(buf + len, cap - len, ",%g", base + k / 2.0);
-    else len += (size_t)snprintf(buf + len, cap - len, ",%s", conf);
+    if (i % 3 == 0)
+      len += (size_t)snprintf(buf + len, cap - len, "%s%g", i ? "," : "", base + k);
+    else if (i % 3 == 1)
+      len += (size_t)snprintf(buf + len, cap - len, ",%g", base + k / 2.0);
+    else
+      len += (size_t)snprintf(buf + len, cap - len, ",%s", conf);
   }
   snprintf(buf + len, cap - len, "]");
 }
@@ -28,10 +31,12 @@ static void put_array(char *buf, size_t cap, int n, double base, const char *con
 /* One person with a pose of n_pose values (and the other parts empty) inside a frame. */
 static const char *frame_with_pose(int n_pose, const char *conf) {
   static char buf[8192];
-  snprintf(buf, sizeof buf, "{\"version\":1.3,\"people\":[{\"person_id\":[-1],\"pose_keypoints_2d\":");
+  snprintf(buf, sizeof buf,
+           "{\"version\":1.3,\"people\":[{\"person_id\":[-1],\"pose_keypoints_2d\":");
   put_array(buf, sizeof buf, n_pose, 100, conf);
-  strcat(buf, ",\"face_keypoints_2d\":[],\"hand_left_keypoints_2d\":[],"
-              "\"hand_right_keypoints_2d\":[],\"pose_keypoints_3d\":[]}]}");
+  strcat(buf,
+         ",\"face_keypoints_2d\":[],\"hand_left_keypoints_2d\":[],"
+         "\"hand_right_keypoints_2d\":[],\"pose_keypoints_3d\":[]}]}");
   return buf;
 }
 
@@ -65,7 +70,8 @@ static void assert_frames_equal(const hfc_openpose_frame *a, const hfc_openpose_
     const hfc_openpose_person *p = &a->people[i], *q = &b->people[i];
     assert_int_equal(p->person_id, q->person_id);
     assert_int_equal(p->n_pose_points, q->n_pose_points);
-    for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++) assert_int_equal(p->present[part], q->present[part]);
+    for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++)
+      assert_int_equal(p->present[part], q->present[part]);
     /* Bit-exact, including -0 and subnormals. */
     assert_memory_equal(p->pose, q->pose, sizeof p->pose);
     assert_memory_equal(p->face, q->face, sizeof p->face);
@@ -126,13 +132,15 @@ static void test_round_trip_exact(void **state) {
   size_t len;
   char *text = (char *)hfc_test_read_file(path, &len);
   assert_non_null(text);
-  const char *want = "{\"version\":1.3,\"people\":[{\"person_id\":[-1],\"pose_keypoints_2d\":[],"
-                     "\"face_keypoints_2d\":[],\"hand_left_keypoints_2d\":[1000,1234.56,0.5,0.1,"
-                     "1e-05,0,0,0,0";
+  const char *want =
+      "{\"version\":1.3,\"people\":[{\"person_id\":[-1],\"pose_keypoints_2d\":[],"
+      "\"face_keypoints_2d\":[],\"hand_left_keypoints_2d\":[1000,1234.56,0.5,0.1,"
+      "1e-05,0,0,0,0";
   assert_memory_equal(text, want, strlen(want));
-  const char *tail = "],\"hand_right_keypoints_2d\":[],\"pose_keypoints_3d\":[],"
-                     "\"face_keypoints_3d\":[],\"hand_left_keypoints_3d\":[],"
-                     "\"hand_right_keypoints_3d\":[]}]}\n";
+  const char *tail =
+      "],\"hand_right_keypoints_2d\":[],\"pose_keypoints_3d\":[],"
+      "\"face_keypoints_3d\":[],\"hand_left_keypoints_3d\":[],"
+      "\"hand_right_keypoints_3d\":[]}]}\n";
   assert_string_equal(text + len - strlen(tail), tail);
   free(text);
   HFC_ASSERT_OK(hfc_openpose_read(path, &g));
@@ -154,15 +162,17 @@ static void test_people_and_parts(void **state) {
   /* Three people as OpenPose lays them out; the second with a face, the third with only hands,
    * the first with the pre-1.2 key names and a plain integer id. */
   static char buf[16384];
-  snprintf(buf, sizeof buf, "\xEF\xBB\xBF{ \"version\": 1.2, \"part_candidates\": [],\n \"people\": [\n"
-                            "{\"person_id\": 4, \"pose_keypoints\": ");
+  snprintf(buf, sizeof buf,
+           "\xEF\xBB\xBF{ \"version\": 1.2, \"part_candidates\": [],\n \"people\": [\n"
+           "{\"person_id\": 4, \"pose_keypoints\": ");
   put_array(buf, sizeof buf, 54, 10, "0.25");
   strcat(buf, ", \"face_keypoints\": []},\n{\"person_id\":[7],\"pose_keypoints_2d\":");
   put_array(buf, sizeof buf, 54, 200, "0.75");
   strcat(buf, ",\"face_keypoints_2d\":");
   put_array(buf, sizeof buf, 210, 300, "0.5");
-  strcat(buf, ",\"hand_left_keypoints_2d\":[],\"extra\":{\"a\":[1,2]}},\n{\"person_id\":[],"
-              "\"hand_left_keypoints_2d\":");
+  strcat(buf,
+         ",\"hand_left_keypoints_2d\":[],\"extra\":{\"a\":[1,2]}},\n{\"person_id\":[],"
+         "\"hand_left_keypoints_2d\":");
   put_array(buf, sizeof buf, 63, 400, "1.0000005");
   strcat(buf, ",\"hand_right_keypoints_2d\":");
   put_array(buf, sizeof buf, 63, 500, "0");
@@ -202,7 +212,8 @@ static void test_people_and_parts(void **state) {
   HFC_ASSERT_OK(parse_str("{\"people\":[{}]}", &f));
   assert_int_equal(f->n_people, 1);
   assert_int_equal(f->people[0].person_id, -1);
-  for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++) assert_int_equal(f->people[0].present[part], 0);
+  for (int part = 0; part < HFC_OPENPOSE_N_PARTS; part++)
+    assert_int_equal(f->people[0].present[part], 0);
   hfc_openpose_frame_free(f);
   HFC_ASSERT_OK(parse_str("{\"version\":1.3,\"people\":[]}", &f));
   assert_int_equal(f->n_people, 0);
@@ -229,21 +240,24 @@ static void test_hostile_json(void **state) {
   hfc_openpose_frame *f;
   /* The exact message of the most common corruption. */
   HFC_ASSERT_FAILS_WITH(parse_str(frame_with_pose(74, "0.5"), &f), NULL);
-  assert_string_equal(hfc_error_message(),
-                      "000012_keypoints.json: people[0].pose_keypoints_2d has 74 values, expected 75 "
-                      "(BODY_25: 25 x 3) or 54 (COCO: 18 x 3)");
+  assert_string_equal(
+      hfc_error_message(),
+      "000012_keypoints.json: people[0].pose_keypoints_2d has 74 values, expected 75 "
+      "(BODY_25: 25 x 3) or 54 (COCO: 18 x 3)");
   assert_int_equal(hfc_error_code(), HFC_EFORMAT);
 
   expect_reject("", "empty file");
   expect_reject(" \n\t", "empty file");
   expect_reject("hello", "not valid JSON (syntax error at line 1, column 1)");
   expect_reject("{\"people\":[1,,2]}", "not valid JSON (syntax error at line 1, column 14)");
-  expect_reject("{\"people\":\n[{\"pose_keypoints_2d\":[1,2", "truncated JSON (ends inside a value at line 2");
+  expect_reject("{\"people\":\n[{\"pose_keypoints_2d\":[1,2",
+                "truncated JSON (ends inside a value at line 2");
   expect_reject("{\"peo", "truncated JSON");
   expect_reject("{\"people\":[]} x", "unexpected data after the JSON value at line 1, column 15");
   static const char nul[] = "{\"people\":[]}\0{}";
   hfc_error_clear();
-  HFC_ASSERT_FAILS_WITH(hfc_openpose_parse(nul, sizeof nul - 1, "n.json", &f), "n.json: unexpected data");
+  HFC_ASSERT_FAILS_WITH(hfc_openpose_parse(nul, sizeof nul - 1, "n.json", &f),
+                        "n.json: unexpected data");
   expect_reject("[1,2]", "the top level is a JSON array, not an object");
   expect_reject("{\"version\":1.3}", "no \"people\" array");
   expect_reject("{\"version\":\"1.3\",\"people\":[]}", "version is not a number (string)");
@@ -251,17 +265,21 @@ static void test_hostile_json(void **state) {
   expect_reject("{\"people\":[],\"people\":[]}", "\"people\" appears twice");
   expect_reject("{\"people\":[1]}", "people[0] is not an object (number)");
   expect_reject("{\"people\":[{},[]]}", "people[1] is not an object (array)");
-  expect_reject("{\"people\":[{\"pose_keypoints_2d\":5}]}", "people[0].pose_keypoints_2d is not an array (number)");
-  expect_reject("{\"people\":[{\"face_keypoints_2d\":null}]}", "people[0].face_keypoints_2d is not an array (null)");
+  expect_reject("{\"people\":[{\"pose_keypoints_2d\":5}]}",
+                "people[0].pose_keypoints_2d is not an array (number)");
+  expect_reject("{\"people\":[{\"face_keypoints_2d\":null}]}",
+                "people[0].face_keypoints_2d is not an array (null)");
   expect_reject("{\"people\":[{\"hand_left_keypoints_2d\":[],\"hand_left_keypoints_2d\":[]}]}",
                 "people[0] has \"hand_left_keypoints_2d\" twice");
   expect_reject("{\"people\":[{\"pose_keypoints_2d\":[],\"pose_keypoints\":[]}]}",
                 "people[0] has both \"pose_keypoints_2d\" and \"pose_keypoints\"");
   expect_reject("{\"people\":[{\"pose_keypoints_3d\":[1,2,3,0.5]}]}",
                 "people[0].pose_keypoints_3d is not empty: 3-D keypoints are not supported");
-  expect_reject("{\"people\":[{\"person_id\":1.5}]}", "people[0].person_id: 1.5 is not a 32-bit integer");
+  expect_reject("{\"people\":[{\"person_id\":1.5}]}",
+                "people[0].person_id: 1.5 is not a 32-bit integer");
   expect_reject("{\"people\":[{\"person_id\":[1e10]}]}", "is not a 32-bit integer");
-  expect_reject("{\"people\":[{\"person_id\":[1,2]}]}", "people[0].person_id has 2 values, expected 1");
+  expect_reject("{\"people\":[{\"person_id\":[1,2]}]}",
+                "people[0].person_id has 2 values, expected 1");
   expect_reject("{\"people\":[{\"person_id\":\"a\"}]}", "person_id is not an integer (string)");
 
   /* Lengths: not a multiple of 3, wrong counts per part. */
@@ -307,7 +325,8 @@ static void test_hostile_json(void **state) {
     expect_reject(buf, bad_values[i][1]);
   }
   /* FLT_MAX as written ("3.40282347e+38") is above FLT_MAX as a double but rounds to it. */
-  snprintf(buf, sizeof buf, "{\"people\":[{\"hand_left_keypoints_2d\":[3.40282347e+38,-3.40282347e+38,1");
+  snprintf(buf, sizeof buf,
+           "{\"people\":[{\"hand_left_keypoints_2d\":[3.40282347e+38,-3.40282347e+38,1");
   for (int k = 1; k < 21; k++) strcat(buf, ",0,0,0");
   strcat(buf, "]}]}");
   HFC_ASSERT_OK(parse_str(buf, &f));
@@ -323,7 +342,8 @@ static void test_hostile_json(void **state) {
   snprintf(buf, sizeof buf, "{\"people\":[{\"hand_right_keypoints_2d\":");
   put_array(buf, sizeof buf, 63, 0, "2");
   strcat(buf, "}]}");
-  expect_reject(buf, "people[0].hand_right_keypoints_2d[2]: confidence 2 is above 1 (keypoint 0, Wrist)");
+  expect_reject(
+      buf, "people[0].hand_right_keypoints_2d[2]: confidence 2 is above 1 (keypoint 0, Wrist)");
 
   /* Mixed body models in one frame. */
   snprintf(buf, sizeof buf, "{\"people\":[{\"pose_keypoints_2d\":");
@@ -331,7 +351,8 @@ static void test_hostile_json(void **state) {
   strcat(buf, "},{},{\"pose_keypoints_2d\":");
   put_array(buf, sizeof buf, 54, 0, "0.5");
   strcat(buf, "}]}");
-  expect_reject(buf, "people[2].pose_keypoints_2d has 18 points (COCO) but people[0] has 25 (BODY_25)");
+  expect_reject(buf,
+                "people[2].pose_keypoints_2d has 18 points (COCO) but people[0] has 25 (BODY_25)");
   assert_int_equal(hfc_error_code(), HFC_EMISMATCH);
 
   /* Too many people; nesting deeper than cJSON's limit is a syntax error, not a stack overflow. */
@@ -360,7 +381,8 @@ static void test_files(void **state) {
   /* A sparse 17 MiB file is refused from its size, before any reading. */
   const char *huge = hfc_test_path("huge_keypoints.json");
   hfc_test_write_sparse(huge, 17LL << 20);
-  HFC_ASSERT_FAILS_WITH(hfc_openpose_read(huge, &f), "huge_keypoints.json: 17825792 bytes, more than the 16 MiB limit");
+  HFC_ASSERT_FAILS_WITH(hfc_openpose_read(huge, &f),
+                        "huge_keypoints.json: 17825792 bytes, more than the 16 MiB limit");
   assert_int_equal(hfc_error_code(), HFC_ERANGE);
   const char *trunc = hfc_test_path("trunc_keypoints.json");
   const char *cut = "{\"people\":[{\"pose_keypoints_2d\":[1,";
@@ -375,12 +397,16 @@ static void test_files(void **state) {
   f->people[0].present[HFC_OPENPOSE_POSE] = 1;
   f->people[0].n_pose_points = 25;
   f->people[0].pose[3].confidence = NAN;
-  HFC_ASSERT_FAILS_WITH(hfc_openpose_write(out, f), "keep_keypoints.json: people[0].pose_keypoints_2d[11]: not a finite number");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_openpose_write(out, f),
+      "keep_keypoints.json: people[0].pose_keypoints_2d[11]: not a finite number");
   f->people[0].pose[3].confidence = 1.25f;
-  HFC_ASSERT_FAILS_WITH(hfc_openpose_write(out, f), "confidence 1.25 is above 1 (keypoint 3, RElbow)");
+  HFC_ASSERT_FAILS_WITH(hfc_openpose_write(out, f),
+                        "confidence 1.25 is above 1 (keypoint 3, RElbow)");
   f->people[0].pose[3].confidence = 0.5f;
   f->people[0].pose[4].y = INFINITY;
-  HFC_ASSERT_FAILS_WITH(hfc_openpose_write(out, f), "people[0].pose_keypoints_2d[13]: not a finite number");
+  HFC_ASSERT_FAILS_WITH(hfc_openpose_write(out, f),
+                        "people[0].pose_keypoints_2d[13]: not a finite number");
   f->people[0].pose[4].y = 0;
   f->people[0].n_pose_points = 20;
   HFC_ASSERT_FAILS_WITH(hfc_openpose_write(out, f), "people[0]: 20 pose points, expected 25 or 18");
@@ -425,18 +451,21 @@ static void test_joint_names(void **state) {
   assert_string_equal(hfc_openpose_hand_name(5), "Index1");
   assert_string_equal(hfc_openpose_hand_name(20), "Pinky4");
   assert_null(hfc_openpose_hand_name(21));
-  const struct { int idx; const char *name; } face[] = {
-      {0, "Jaw0"},          {16, "Jaw16"},      {17, "RBrow0"},      {21, "RBrow4"},
-      {22, "LBrow0"},       {26, "LBrow4"},     {27, "NoseBridge0"}, {30, "NoseBridge3"},
-      {31, "NoseBase0"},    {35, "NoseBase4"},  {36, "REye0"},       {41, "REye5"},
-      {42, "LEye0"},        {47, "LEye5"},      {48, "MouthOuter0"}, {59, "MouthOuter11"},
-      {60, "MouthInner0"},  {67, "MouthInner7"}, {68, "RPupil"},     {69, "LPupil"}};
+  const struct {
+    int idx;
+    const char *name;
+  } face[] = {{0, "Jaw0"},         {16, "Jaw16"},       {17, "RBrow0"},      {21, "RBrow4"},
+              {22, "LBrow0"},      {26, "LBrow4"},      {27, "NoseBridge0"}, {30, "NoseBridge3"},
+              {31, "NoseBase0"},   {35, "NoseBase4"},   {36, "REye0"},       {41, "REye5"},
+              {42, "LEye0"},       {47, "LEye5"},       {48, "MouthOuter0"}, {59, "MouthOuter11"},
+              {60, "MouthInner0"}, {67, "MouthInner7"}, {68, "RPupil"},      {69, "LPupil"}};
   for (size_t i = 0; i < sizeof face / sizeof face[0]; i++)
     assert_string_equal(hfc_openpose_face_name(face[i].idx), face[i].name);
   assert_null(hfc_openpose_face_name(70));
   /* Names within a table are unique. */
   for (int a = 0; a < 70; a++)
-    for (int b = a + 1; b < 70; b++) assert_string_not_equal(hfc_openpose_face_name(a), hfc_openpose_face_name(b));
+    for (int b = a + 1; b < 70; b++)
+      assert_string_not_equal(hfc_openpose_face_name(a), hfc_openpose_face_name(b));
   for (int a = 0; a < 25; a++)
     for (int b = a + 1; b < 25; b++)
       assert_string_not_equal(hfc_openpose_body25_name(a), hfc_openpose_body25_name(b));
@@ -459,7 +488,8 @@ static void test_cleaning(void **state) {
   }
   f->people[3].person_id = 13;
   f->people[3].present[HFC_OPENPOSE_HAND_LEFT] = 1;
-  for (int k = 0; k < 21; k++) f->people[3].hand_left[k] = (hfc_openpose_keypoint){1, 2, k < 5 ? 0.1f : 0.9f};
+  for (int k = 0; k < 21; k++)
+    f->people[3].hand_left[k] = (hfc_openpose_keypoint){1, 2, k < 5 ? 0.1f : 0.9f};
   f->people[3].hand_left[0] = (hfc_openpose_keypoint){0, 0, 0}; /* already "not detected" */
   HFC_ASSERT_NEAR(hfc_openpose_person_score(&f->people[1]), 20.0, 1e-5);
   HFC_ASSERT_NEAR(hfc_openpose_person_score(&f->people[3]), 0.0, 0);
@@ -484,7 +514,8 @@ static void test_cleaning(void **state) {
 
   HFC_ASSERT_OK(hfc_openpose_frame_create(1, &f));
   f->people[0].present[HFC_OPENPOSE_HAND_LEFT] = 1;
-  for (int k = 0; k < 21; k++) f->people[0].hand_left[k] = (hfc_openpose_keypoint){1, 2, k < 5 ? 0.1f : 0.9f};
+  for (int k = 0; k < 21; k++)
+    f->people[0].hand_left[k] = (hfc_openpose_keypoint){1, 2, k < 5 ? 0.1f : 0.9f};
   f->people[0].hand_left[0] = (hfc_openpose_keypoint){0, 0, 0};
   /* Four points go; the one already (0, 0, 0) does not count. */
   assert_int_equal(hfc_openpose_zero_below(f, 0.5f), 4);

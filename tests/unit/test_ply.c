@@ -26,10 +26,8 @@ static hfc_mesh *random_mesh(size_t nv, size_t nf, uint64_t seed) {
   size_t nc = 0;
   for (size_t f = 0; f < nf; f++) nc += 3 + f % 3;
   hfc_mesh *m;
-  HFC_ASSERT_OK(hfc_mesh_create(nv, nf, nc,
-                                HFC_MESH_NORMALS | HFC_MESH_COLORS | HFC_MESH_UVS |
-                                    HFC_MESH_FACE_TEXCOORDS,
-                                &m));
+  HFC_ASSERT_OK(hfc_mesh_create(
+      nv, nf, nc, HFC_MESH_NORMALS | HFC_MESH_COLORS | HFC_MESH_UVS | HFC_MESH_FACE_TEXCOORDS, &m));
   for (size_t i = 0; i < 3 * nv; i++) {
     /* Spread over many magnitudes so that %.9g is exercised. */
     double e = hfc_test_rng_uniform(&rng) * 12 - 6;
@@ -95,10 +93,12 @@ static void test_round_trip(void **state) {
   hfc_mesh_free(r);
   size_t n;
   uint8_t *text = hfc_test_read_file(asc, &n);
-  assert_non_null(strstr((char *)text, "format ascii 1.0\ncomment written by hifecap\n"
-                                       "element vertex 500\n"));
-  assert_non_null(strstr((char *)text, "property list uchar int vertex_indices\n"
-                                       "property list uchar float texcoord\nend_header\n"));
+  assert_non_null(strstr((char *)text,
+                         "format ascii 1.0\ncomment written by hifecap\n"
+                         "element vertex 500\n"));
+  assert_non_null(strstr((char *)text,
+                         "property list uchar int vertex_indices\n"
+                         "property list uchar float texcoord\nend_header\n"));
   free(text);
   hfc_mesh_free(m);
 
@@ -251,10 +251,11 @@ static void test_ascii_values(void **state) {
   hfc_mesh_free(m);
 
   /* u v, and a partial normal set (nx only) skipped like an unknown property. */
-  HFC_ASSERT_OK(parse_str("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                          "property float y\nproperty float z\nproperty float nx\n"
-                          "property float s\nproperty float t\nend_header\n1 2 3 4 0.25 0.75\n",
-                          &m));
+  HFC_ASSERT_OK(
+      parse_str("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                "property float y\nproperty float z\nproperty float nx\n"
+                "property float s\nproperty float t\nend_header\n1 2 3 4 0.25 0.75\n",
+                &m));
   assert_null(m->normals);
   assert_non_null(m->uvs);
   HFC_ASSERT_NEAR(m->uvs[0], 0.25, 0);
@@ -263,9 +264,10 @@ static void test_ascii_values(void **state) {
   hfc_mesh_free(m);
 }
 
-#define PLY_XYZ "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n" \
-                "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"   \
-                "end_header\n"
+#define PLY_XYZ                                                                   \
+  "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n" \
+  "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"    \
+  "end_header\n"
 
 static void test_hostile_ascii(void **state) {
   (void)state;
@@ -299,9 +301,9 @@ static void test_hostile_ascii(void **state) {
                                   "property float y\nproperty float z\n0 0 0\n",
                                   &m),
                         "x.ply:7: unknown header line '0'");
-  HFC_ASSERT_FAILS_WITH(parse_str("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n",
-                                  &m),
-                        "x.ply: header has no end_header line");
+  HFC_ASSERT_FAILS_WITH(
+      parse_str("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", &m),
+      "x.ply: header has no end_header line");
   HFC_ASSERT_FAILS_WITH(parse_str("ply\nformat binary_middle_endian 1.0\nend_header\n", &m),
                         "x.ply:2: unsupported PLY format 'binary_middle_endian'");
   HFC_ASSERT_FAILS_WITH(parse_str("ply\nformat ascii 2.0\nend_header\n", &m),
@@ -346,9 +348,10 @@ static void test_hostile_ascii(void **state) {
                                   &m),
                         "element face has no vertex_indices list");
   /* An empty vertex element is a valid, empty cloud. */
-  HFC_ASSERT_OK(parse_str("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
-                          "property float y\nproperty float z\nend_header",
-                          &m));
+  HFC_ASSERT_OK(
+      parse_str("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                "property float y\nproperty float z\nend_header",
+                &m));
   assert_int_equal(m->n_vertices, 0);
   hfc_mesh_free(m);
 }
@@ -368,38 +371,44 @@ static void test_hostile_counts(void **state) {
   (void)state;
   /* A lying vertex count in a ~100-byte file fails before any large allocation (an attempt
    * to allocate 4e9 * 12 bytes would be refused with "refusing to allocate", not "truncated"). */
-  const char *lie_bin = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
-                        "property float x\nproperty float y\nproperty float z\nend_header\n"
-                        "0123456789ab";
-  double t = timed_fail(lie_bin, strlen(lie_bin), "x.ply: truncated: the header declares "
-                                                  "4000000000 vertex elements, which need at "
-                                                  "least 48000000000 bytes, but 12 bytes follow");
+  const char *lie_bin =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
+      "property float x\nproperty float y\nproperty float z\nend_header\n"
+      "0123456789ab";
+  double t = timed_fail(lie_bin, strlen(lie_bin),
+                        "x.ply: truncated: the header declares "
+                        "4000000000 vertex elements, which need at "
+                        "least 48000000000 bytes, but 12 bytes follow");
   assert_true(t < 0.05);
-  const char *lie_ascii = "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\n"
-                          "property float y\nproperty float z\nend_header\n0 0 0\n";
+  const char *lie_ascii =
+      "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n0 0 0\n";
   t = timed_fail(lie_ascii, strlen(lie_ascii), "truncated: the header declares 4000000000 vertex");
   assert_true(t < 0.05);
   /* More than 2^64 bytes of need (saturated) is still just truncated. */
-  const char *huge = "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
-                     "property float y\nproperty float z\nelement face 9223372036854775807\n"
-                     "property list uint int vertex_indices\nproperty double d\nend_header\n"
-                     "0123456789ab";
+  const char *huge =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 9223372036854775807\n"
+      "property list uint int vertex_indices\nproperty double d\nend_header\n"
+      "0123456789ab";
   t = timed_fail(huge, strlen(huge), "truncated: the header declares 9223372036854775807 face");
   assert_true(t < 0.05);
   /* A zero-property element of any count costs nothing. */
   hfc_mesh *m;
-  const char *empty = "ply\nformat binary_little_endian 1.0\nelement nothing 9000000000000000000\n"
-                      "element vertex 0\nproperty float x\nproperty float y\nproperty float z\n"
-                      "end_header\n";
+  const char *empty =
+      "ply\nformat binary_little_endian 1.0\nelement nothing 9000000000000000000\n"
+      "element vertex 0\nproperty float x\nproperty float y\nproperty float z\n"
+      "end_header\n";
   HFC_ASSERT_OK(hfc_ply_parse(empty, strlen(empty), "x.ply", &m));
   hfc_mesh_free(m);
 
   /* An unknown list element that is longer than its minimum leaves too little for the
    * vertices: caught by the per-element check, not by the header-level one. */
   bytes lst = {.n = 0};
-  const char *lh = "ply\nformat binary_little_endian 1.0\nelement foo 1\n"
-                   "property list uchar uchar data\nelement vertex 2\nproperty float x\n"
-                   "property float y\nproperty float z\nend_header\n";
+  const char *lh =
+      "ply\nformat binary_little_endian 1.0\nelement foo 1\n"
+      "property list uchar uchar data\nelement vertex 2\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n";
   put(&lst, lh, strlen(lh));
   put_be(&lst, 20, 1);
   for (int i = 0; i < 24; i++) put_be(&lst, 0, 1);
@@ -407,9 +416,10 @@ static void test_hostile_counts(void **state) {
 
   /* A list count beyond the remaining bytes (uint count 4e9) and a negative int count. */
   bytes o = {.n = 0};
-  const char *hdr = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
-                    "property float y\nproperty float z\nelement face 1\n"
-                    "property list int int vertex_indices\nend_header\n";
+  const char *hdr =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list int int vertex_indices\nend_header\n";
   put(&o, hdr, strlen(hdr));
   float zero[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
   put(&o, zero, sizeof zero);
@@ -460,7 +470,8 @@ static void test_meshio(void **state) {
   assert_int_equal(hfc_mesh_format_from_path("a.ply/c"), HFC_MESH_FORMAT_UNKNOWN);
   HFC_ASSERT_FAILS_WITH(hfc_mesh_read("scan.stl", &r), "scan.stl: unknown mesh format");
   HFC_ASSERT_FAILS_WITH(hfc_mesh_write(hfc_test_path("x.glb"), m, NULL), "unknown mesh format");
-  HFC_ASSERT_FAILS_WITH(hfc_mesh_read(hfc_test_path("missing.ply"), &r), "missing.ply: no such file");
+  HFC_ASSERT_FAILS_WITH(hfc_mesh_read(hfc_test_path("missing.ply"), &r),
+                        "missing.ply: no such file");
 
   /* A failed write (invalid mesh) leaves the existing file untouched and no temp file. */
   HFC_ASSERT_OK(hfc_mesh_write(path, m, NULL));
@@ -522,10 +533,10 @@ static void test_speed(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_round_trip),    cmocka_unit_test(test_big_endian),
-      cmocka_unit_test(test_ascii_values),
-      cmocka_unit_test(test_hostile_ascii), cmocka_unit_test(test_hostile_counts),
-      cmocka_unit_test(test_meshio),        cmocka_unit_test(test_speed),
+      cmocka_unit_test(test_round_trip),     cmocka_unit_test(test_big_endian),
+      cmocka_unit_test(test_ascii_values),   cmocka_unit_test(test_hostile_ascii),
+      cmocka_unit_test(test_hostile_counts), cmocka_unit_test(test_meshio),
+      cmocka_unit_test(test_speed),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
