@@ -14,6 +14,7 @@
 #include "core/hfc_cli.h"
 #include "core/hfc_error.h"
 #include "core/hfc_image.h"
+#include "core/hfc_log.h"
 #include "core/hfc_path.h"
 #include "core/hfc_progress.h"
 #include "core/hfc_threads.h"
@@ -293,6 +294,29 @@ static void test_cli_batch(void **state) {
   }
 }
 
+static void log_body(void) {
+  hfc_log_set_program("hfc-test");
+  hfc_log_set_level(HFC_LOG_INFO);
+  hfc_info("frame %d keyed", 3);
+  hfc_debug("not shown at INFO");
+  hfc_warn("screen colour %s", "guessed");
+  hfc_log_set_level(HFC_LOG_ERROR); /* --quiet */
+  hfc_warn("not shown when quiet");
+  hfc_log_set_level(HFC_LOG_DEBUG); /* --verbose */
+  hfc_debug("detail %.1f", 1.5);
+  hfc_log_set_level(HFC_LOG_INFO);
+}
+
+static void test_log_levels(void **state) {
+  (void)state;
+  char *err = capture_stderr(log_body);
+  assert_string_equal(err,
+                      "hfc-test: frame 3 keyed\n"
+                      "hfc-test: warning: screen colour guessed\n"
+                      "hfc-test: detail 1.5\n");
+  free(err);
+}
+
 static void test_image_sample(void **state) {
   (void)state;
   const uint8_t u8[3] = {0, 128, 255};
@@ -320,6 +344,7 @@ int main(void) {
       cmocka_unit_test(test_image_convert),     cmocka_unit_test(test_half_float),
       cmocka_unit_test(test_cli_parse),         cmocka_unit_test(test_progress),
       cmocka_unit_test(test_cli_batch),         cmocka_unit_test(test_image_sample),
+      cmocka_unit_test(test_log_levels),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
