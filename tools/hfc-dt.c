@@ -90,14 +90,14 @@ static int check_args(char **inputs, int n) {
   }
   if (cl.outdir) {
     /* Two inputs with one basename would race for one output. */
-    for (int i = 0; i < n; i++)
-      for (int j = 0; j < i; j++) {
-        char a[PATH_CAP], b[PATH_CAP];
-        HFC_FORWARD_IF_ERROR(output_path(inputs[i], a, sizeof a));
-        HFC_FORWARD_IF_ERROR(output_path(inputs[j], b, sizeof b));
-        HFC_RETURN_ERROR_IF(strcmp(a, b) == 0, HFC_EINVAL, "%s: output %s would also be that of %s",
-                            inputs[i], a, inputs[j]);
-      }
+    int i, j, hit = hfc_path_find_output_collision(inputs, n, ".exr", &i, &j);
+    if (hit < 0) return hit;
+    if (hit) {
+      char a[PATH_CAP];
+      HFC_FORWARD_IF_ERROR(output_path(inputs[i], a, sizeof a));
+      return hfc_error_set(HFC_EINVAL, "%s: output %s would also be that of %s", inputs[i], a,
+                           inputs[j]);
+    }
   }
   return HFC_OK;
 }

@@ -269,20 +269,14 @@ int main(int argc, char **argv) {
                                  dirs[b], dirs[a]));
       }
     }
-  for (int a = 0; a < n_in; a++)
-    for (int b = 0; b < a; b++) {
-      char na[4096], nb[4096];
-      if (hfc_path_replace_ext(na, sizeof na, hfc_path_basename(in[a]), ".png") < 0 ||
-          hfc_path_replace_ext(nb, sizeof nb, hfc_path_basename(in[b]), ".png") < 0) {
-        hfc_image_free(garbage);
-        return hfc_cli_fail(&TOOL);
-      }
-      if (strcmp(na, nb) == 0) {
-        hfc_error_set(HFC_EINVAL, "%s: same output name %s as %s", in[a], na, in[b]);
-        hfc_image_free(garbage);
-        return hfc_cli_fail(&TOOL);
-      }
-    }
+  int later, earlier, hit = hfc_path_find_output_collision(in, n_in, ".png", &later, &earlier);
+  if (hit) {
+    char na[4096];
+    if (hit > 0 && hfc_path_replace_ext(na, sizeof na, hfc_path_basename(in[later]), ".png") == 0)
+      hfc_error_set(HFC_EINVAL, "%s: same output name %s as %s", in[later], na, in[earlier]);
+    hfc_image_free(garbage);
+    return hfc_cli_fail(&TOOL);
+  }
 
   struct batch b = {in, garbage, &ko};
   rc = hfc_cli_run_batch(&TOOL, "keying", n_in, key_batch_item, &b);

@@ -41,24 +41,13 @@ static const hfc_tool TOOL = {
     1,
     -1};
 
-static int cmp_str(const void *a, const void *b) {
-  return strcmp(*(const char *const *)a, *(const char *const *)b);
-}
-
 /* Two inputs with the same file name would write the same output. */
 static int check_unique_names(char **inputs, int n) {
-  const char **names;
-  HFC_NEW_ARRAY(names, (size_t)n);
-  if (!names) return HFC_ENOMEM;
-  for (int i = 0; i < n; i++) names[i] = hfc_path_basename(inputs[i]);
-  qsort(names, (size_t)n, sizeof *names, cmp_str);
-  int rc = HFC_OK;
-  for (int i = 1; i < n && rc == HFC_OK; i++)
-    if (strcmp(names[i - 1], names[i]) == 0)
-      rc = hfc_error_set(HFC_EINVAL, "two inputs are named %s: both would write %s/%s", names[i],
-                         cmd.outdir, names[i]);
-  free(names);
-  return rc;
+  int later, earlier, hit = hfc_path_find_output_collision(inputs, n, NULL, &later, &earlier);
+  if (hit <= 0) return hit;
+  const char *name = hfc_path_basename(inputs[later]);
+  return hfc_error_set(HFC_EINVAL, "two inputs are named %s: both would write %s/%s", name,
+                       cmd.outdir, name);
 }
 
 static int convert(const char *in, const char *out, int64_t *n_people, int64_t *n_zeroed,

@@ -4,9 +4,11 @@
 #include <inttypes.h>
 #include <limits.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
+#include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 
 /* Parses one field at tmpl[*i] == '%'. Returns 1 for an integer field (width/zero set),
@@ -142,4 +144,51 @@ int hfc_path_replace_ext(char *buf, size_t cap, const char *path, const char *ne
 int hfc_path_exists(const char *path) {
   struct stat st;
   return stat(path, &st) == 0;
+}
+
+typedef struct {
+  char *name;
+  int idx;
+} named_input;
+
+static int cmp_named(const void *pa, const void *pb) {
+  const named_input *a = pa, *b = pb;
+  int c = strcmp(a->name, b->name);
+  return c ? c : (a->idx > b->idx) - (a->idx < b->idx);
+}
+
+int hfc_path_find_output_collision(char *const *inputs, int n, const char *new_ext, int *later,
+                                   int *earlier) {
+  *later = *earlier = -1;
+  if (n < 2) return 0;
+  named_input *v = hfc_calloc_array((size_t)n, sizeof *v);
+  if (!v) return HFC_ENOMEM;
+  int rc = 0;
+  for (int i = 0; i < n; i++) {
+    const char *base = hfc_path_basename(inputs[i]);
+    size_t cap = strlen(base) + (new_ext ? strlen(new_ext) : 0) + 1;
+    v[i].idx = i;
+    v[i].name = hfc_malloc_array(cap, 1);
+    if (!v[i].name) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
+    if (new_ext)
+      HFC_CHECK_GOTO(rc, hfc_path_replace_ext(v[i].name, cap, base, new_ext), out);
+    else
+      memcpy(v[i].name, base, cap);
+  }
+  /* Sorted by (name, index): in each run of equal names the first two entries are the earliest
+   * input and the first one to repeat it; the answer is the run whose repeat comes first. */
+  qsort(v, (size_t)n, sizeof *v, cmp_named);
+  for (int i = 1; i < n; i++) {
+    if (strcmp(v[i].name, v[i - 1].name) != 0) continue;
+    if (i >= 2 && strcmp(v[i - 2].name, v[i].name) == 0) continue; /* not the run's first repeat */
+    if (*later < 0 || v[i].idx < *later) {
+      *later = v[i].idx;
+      *earlier = v[i - 1].idx;
+    }
+  }
+  rc = *later >= 0;
+out:
+  for (int i = 0; i < n; i++) free(v[i].name);
+  free(v);
+  return rc;
 }

@@ -27,6 +27,15 @@ const char *hfc_path_basename(const char *path);
 int hfc_path_join(char *buf, size_t cap, const char *dir, const char *name);
 /* Replaces the extension of the file name in path (".png" -> ".exr"); adds one if none. */
 int hfc_path_replace_ext(char *buf, size_t cap, const char *path, const char *new_ext);
+/* Batch tools write OUTDIR/<output name of input i>, where the output name is the input's
+ * base name with its extension replaced by new_ext (kept as it is when new_ext is NULL). Finds
+ * two inputs that would write the same file: returns 1 and sets *later to the smallest index
+ * whose name repeats that of an earlier input and *earlier to the first such input; returns 0
+ * when every name is distinct, or a negative status. O(n log n), so a batch of 100,000 frames
+ * starts at once. The caller words the usage error. */
+int hfc_path_find_output_collision(char *const *inputs, int n, const char *new_ext, int *later,
+                                   int *earlier);
+
 /* 1 if path exists (any type), else 0. */
 int hfc_path_exists(const char *path);
 

@@ -74,6 +74,24 @@ static void test_path_templates(void **state) {
   assert_string_equal(buf, "a.b/c.exr");
 }
 
+static void test_output_collisions(void **state) {
+  (void)state;
+  char *distinct[] = {"a/f1.png", "b/f2.png", "f3.jpg"};
+  int later, earlier;
+  assert_int_equal(hfc_path_find_output_collision(distinct, 3, ".exr", &later, &earlier), 0);
+  assert_int_equal(later, -1);
+  /* f2.png and f2.jpg collide once the extension is replaced, not before; the smallest
+   * repeating index wins (3 repeats 1 before 4 repeats 0), with the first earlier input. */
+  char *inputs[] = {"x/f0.png", "x/f2.png", "y/f2.jpg", "z/f2.tif", "y/f0.png"};
+  assert_int_equal(hfc_path_find_output_collision(inputs, 5, NULL, &later, &earlier), 1);
+  assert_int_equal(later, 4);
+  assert_int_equal(earlier, 0);
+  assert_int_equal(hfc_path_find_output_collision(inputs, 5, ".exr", &later, &earlier), 1);
+  assert_int_equal(later, 2);
+  assert_int_equal(earlier, 1);
+  assert_int_equal(hfc_path_find_output_collision(inputs, 1, ".exr", &later, &earlier), 0);
+}
+
 static int count_entries(const char *dir) {
   DIR *d = opendir(dir);
   int n = 0;
@@ -344,7 +362,7 @@ int main(void) {
       cmocka_unit_test(test_image_convert),     cmocka_unit_test(test_half_float),
       cmocka_unit_test(test_cli_parse),         cmocka_unit_test(test_progress),
       cmocka_unit_test(test_cli_batch),         cmocka_unit_test(test_image_sample),
-      cmocka_unit_test(test_log_levels),
+      cmocka_unit_test(test_log_levels),        cmocka_unit_test(test_output_collisions),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
