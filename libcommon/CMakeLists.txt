@@ -1,7 +1,7 @@
 # libcommon: every algorithm lives here. Areas are folders; each module is hfc_<name>.{h,c}.
 # Sources are globbed per area so that a new module needs no edit here; CONFIGURE_DEPENDS
 # makes the build notice added files.
-set(HFC_AREAS core image io geom character render nn)
+set(HFC_AREAS core image io geom character render nn synth)
 set(_srcs "")
 foreach(area ${HFC_AREAS})
   file(GLOB _area_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.c")
