@@ -126,6 +126,44 @@ out:
 
 int hfc_image_read(const char *path, hfc_image **out) { return read_file(path, out); }
 
+int hfc_image_decode_mem(const char *label, const void *data, size_t n, hfc_image **out) {
+  *out = NULL;
+  const uint8_t *b = data;
+  HFC_RETURN_ERROR_IF(n == 0, HFC_EFORMAT, "%s: empty image", label);
+  if (magic_ok(KIND_PNG, b, n)) return hfc__png_read_mem(label, data, n, out);
+  const char *name = magic_ok(KIND_JPEG, b, n)   ? "mem.jpg"
+                     : magic_ok(KIND_TIFF, b, n) ? "mem.tif"
+                     : magic_ok(KIND_EXR, b, n)  ? "mem.exr"
+                                                 : NULL;
+  HFC_RETURN_ERROR_IF(!name, HFC_EFORMAT, "%s: not a PNG, JPEG, TIFF or EXR image", label);
+  hfc_oiio_input *in = NULL;
+  hfc_oiio_spec spec;
+  hfc_image *img = NULL;
+  int rc;
+  HFC_CHECK_GOTO(rc, hfc_oiio_input_open_mem(data, n, name, label, &in, &spec), out);
+  int channels = spec.channels < 4 ? spec.channels : 4;
+  HFC_CHECK_GOTO(rc, hfc_image_create(spec.width, spec.height, channels, spec.type, &img), out);
+  HFC_CHECK_GOTO(rc, hfc_oiio_input_read(in, channels, spec.type, img->data, img->stride), out);
+  *out = img;
+  img = NULL;
+out:
+  hfc_oiio_input_close(in);
+  hfc_image_free(img);
+  return rc;
+}
+
+int hfc_image_encode_png(const hfc_image *img, const char *label, uint8_t **buf, size_t *n) {
+  *buf = NULL;
+  *n = 0;
+  if (img->type == HFC_PIXEL_U8 || img->type == HFC_PIXEL_U16)
+    return hfc__png_write_mem(img, label, buf, n);
+  hfc_image *tmp;
+  HFC_FORWARD_IF_ERROR(hfc_image_convert(img, HFC_PIXEL_U16, &tmp));
+  int rc = hfc__png_write_mem(tmp, label, buf, n);
+  hfc_image_free(tmp);
+  return rc;
+}
+
 int hfc_image_read_as(const char *path, hfc_pixel_type type, int channels, hfc_image **out) {
   *out = NULL;
   HFC_RETURN_ERROR_IF(type != 0 && hfc_pixel_type_size(type) == 0, HFC_EINVAL,

@@ -48,6 +48,18 @@ int hfc_image_read_as(const char *path, hfc_pixel_type type, int channels, hfc_i
  * for an extension no writer knows, HFC_ENOENT/HFC_EIO when the file cannot be created. */
 int hfc_image_write(const char *path, const hfc_image *img, const hfc_image_write_opts *opts);
 
+/* Decodes an encoded image held in memory (data borrowed; n bytes), such as a texture embedded
+ * in a glTF file. The format comes from the content's magic: PNG (libpng, as hfc_image_read),
+ * JPEG, TIFF and EXR (OpenImageIO). Messages name label ("x.glb: image 0"): "<label>: not a
+ * PNG, JPEG, TIFF or EXR image", "<label>: truncated or corrupt PNG image (...)".
+ * *out is owned by the caller: hfc_image_free. */
+int hfc_image_decode_mem(const char *label, const void *data, size_t n, hfc_image **out);
+
+/* Encodes img (borrowed) as a PNG file image in memory: U8 -> 8-bit, U16 -> 16-bit, F16 / F32
+ * -> 16-bit (clamped to 0..1), as hfc_image_write does for .png. *buf is owned by the caller
+ * (free()), *n bytes. label names the image in messages. */
+int hfc_image_encode_png(const hfc_image *img, const char *label, uint8_t **buf, size_t *n);
+
 /* New image with `channels` (1..4) channels, same type. *out: caller frees.
  *   to 1: gray; from 3/4 the Rec. 709 luma 0.2126 R + 0.7152 G + 0.0722 B of the stored
  *         values (no linearisation), from 2 the gray channel; alpha dropped

@@ -16,6 +16,8 @@
 struct ctx {
   const char *path;
   FILE *fp;
+  const uint8_t *mem; /* in-memory source when fp is NULL */
+  size_t mem_n, mem_pos;
   png_structp png;
   png_infop info;
   hfc_image *img;
@@ -35,6 +37,12 @@ static void on_warning(png_structp png, png_const_charp msg) { (void)png, (void)
 
 static void on_read(png_structp png, png_bytep data, size_t n) {
   struct ctx *c = png_get_io_ptr(png);
+  if (!c->fp) {
+    if (n > c->mem_n - c->mem_pos) png_error(png, "unexpected end of data");
+    memcpy(data, c->mem + c->mem_pos, n);
+    c->mem_pos += n;
+    return;
+  }
   if (fread(data, 1, n, c->fp) != n)
     png_error(png, ferror(c->fp) ? "read error" : "unexpected end of file");
 }
@@ -104,5 +112,116 @@ out:
   fclose(c.fp);
   free(c.rows);
   hfc_image_free(c.img);
+  return rc;
+}
+
+int hfc__png_read_mem(const char *label, const void *data, size_t n, hfc_image **out) {
+  *out = NULL;
+  struct ctx c;
+  memset(&c, 0, sizeof c);
+  c.path = label;
+  c.mem = data;
+  c.mem_n = n;
+  int rc = HFC_OK;
+  c.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &c, on_error, on_warning);
+  if (c.png) c.info = png_create_info_struct(c.png);
+  if (!c.png || !c.info) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
+  if (decode(&c) < 0) {
+    if (c.rc < 0)
+      rc = c.rc;
+    else
+      rc = hfc_error_set(HFC_EFORMAT, "%s: truncated or corrupt PNG image (%s)", label, c.reason);
+    goto out;
+  }
+  *out = c.img;
+  c.img = NULL;
+out:
+  if (c.png) png_destroy_read_struct(&c.png, c.info ? &c.info : NULL, NULL);
+  free(c.rows);
+  hfc_image_free(c.img);
+  return rc;
+}
+
+/* ---- encoding into memory ---- */
+
+struct wctx {
+  uint8_t *buf;
+  size_t n, cap;
+  int oom;
+  char reason[160];
+};
+
+static void on_write(png_structp png, png_bytep data, size_t n) {
+  struct wctx *w = png_get_io_ptr(png);
+  if (n > w->cap - w->n) {
+    size_t cap = w->cap ? w->cap : 4096;
+    while (n > cap - w->n) cap *= 2;
+    uint8_t *b = hfc_realloc_array(w->buf, cap, 1);
+    if (!b) {
+      w->oom = 1;
+      png_error(png, "out of memory");
+    }
+    w->buf = b;
+    w->cap = cap;
+  }
+  memcpy(w->buf + w->n, data, n);
+  w->n += n;
+}
+
+static void on_flush(png_structp png) { (void)png; }
+
+static void on_werror(png_structp png, png_const_charp msg) {
+  struct wctx *w = png_get_error_ptr(png);
+  snprintf(w->reason, sizeof w->reason, "%s", msg ? msg : "libpng error");
+  png_longjmp(png, 1);
+}
+
+static int encode(png_structp png, png_infop info, const hfc_image *img, png_bytep *rows) {
+  if (setjmp(png_jmpbuf(png))) return -1;
+  static const int color[5] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA,
+                               PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA};
+  int depth = img->type == HFC_PIXEL_U16 ? 16 : 8;
+  png_set_IHDR(png, info, (png_uint_32)img->width, (png_uint_32)img->height, depth,
+               color[img->channels], PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
+  png_set_compression_level(png, 6);
+  png_write_info(png, info);
+  if (depth == 16) png_set_swap(png);
+  png_write_image(png, rows);
+  png_write_end(png, NULL);
+  return 0;
+}
+
+int hfc__png_write_mem(const hfc_image *img, const char *label, uint8_t **buf, size_t *n) {
+  *buf = NULL;
+  *n = 0;
+  HFC_RETURN_ERROR_IF(img->type != HFC_PIXEL_U8 && img->type != HFC_PIXEL_U16, HFC_EINVAL,
+                      "%s: PNG holds only 8- and 16-bit samples", label);
+  HFC_RETURN_ERROR_IF(img->channels < 1 || img->channels > 4 || img->width <= 0 ||
+                          img->height <= 0,
+                      HFC_ERANGE, "%s: cannot encode a %dx%d image with %d channels as PNG",
+                      label, img->width, img->height, img->channels);
+  struct wctx w;
+  memset(&w, 0, sizeof w);
+  int rc = HFC_OK;
+  png_bytep *rows = NULL;
+  png_infop info = NULL;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &w, on_werror, on_warning);
+  if (png) info = png_create_info_struct(png);
+  HFC_NEW_ARRAY(rows, (size_t)img->height);
+  if (!png || !info || !rows) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
+  for (int32_t y = 0; y < img->height; y++) rows[y] = hfc_image_row(img, y);
+  png_set_write_fn(png, &w, on_write, on_flush);
+  if (encode(png, info, img, rows) < 0) {
+    if (w.oom) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
+    HFC_FAIL_GOTO(rc, out, HFC_EINTERNAL, "%s: PNG encoding failed (%s)", label, w.reason);
+  }
+  *buf = w.buf;
+  *n = w.n;
+  w.buf = NULL;
+out:
+  if (png) png_destroy_write_struct(&png, info ? &info : NULL);
+  free(rows);
+  free(w.buf);
   return rc;
 }

@@ -15,4 +15,11 @@
  * "<path>: truncated or corrupt PNG file (<libpng's reason>)". *out: caller frees. */
 int hfc__png_read(const char *path, hfc_image **out);
 
+/* hfc__png_read for an encoded PNG in memory (borrowed); messages name label. */
+int hfc__png_read_mem(const char *label, const void *data, size_t n, hfc_image **out);
+
+/* Encodes a U8 or U16 image with 1 to 4 channels as PNG (zlib level 6) into *buf (caller frees
+ * with free()), *n bytes. */
+int hfc__png_write_mem(const hfc_image *img, const char *label, uint8_t **buf, size_t *n);
+
 #endif

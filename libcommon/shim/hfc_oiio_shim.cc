@@ -7,6 +7,7 @@
 //    out again, which is lossy for 8-bit data; we ask for the file's samples unchanged.
 #include "shim/hfc_oiio_shim.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <cctype>
@@ -29,6 +30,9 @@ using OIIO::ImageSpec;
 using OIIO::TypeDesc;
 
 struct InputHandle {
+  // Declared first so that it outlives `in` (members die in reverse order): the reader of an
+  // in-memory image keeps using it until close.
+  std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
   std::unique_ptr<ImageInput> in;
   std::string path;
   std::string label;
@@ -155,7 +159,7 @@ extern "C" int hfc_oiio_input_open(const char *path, const char *label, hfc_oiio
     spec->channels = s.nchannels;
     spec->type = from_typedesc(s.format);
     std::snprintf(spec->format, sizeof spec->format, "%s", fmt.c_str());
-    auto *h = new InputHandle{std::move(in), path, label, fmt};
+    auto *h = new InputHandle{nullptr, std::move(in), path, label, fmt};
     *out = reinterpret_cast<hfc_oiio_input *>(h);
     return HFC_OK;
   } catch (const std::bad_alloc &) {
@@ -164,6 +168,55 @@ extern "C" int hfc_oiio_input_open(const char *path, const char *label, hfc_oiio
   } catch (const std::exception &e) {
     global_error();
     return corrupt(label, format_from_ext(path), one_line(e.what(), path));
+  } catch (...) {
+    global_error();
+    return hfc_error_set(HFC_EINTERNAL, "%s: unknown exception in OpenImageIO", label);
+  }
+}
+
+// Same as hfc_oiio_input_open for an encoded image in memory (a glTF bufferView). OIIO picks the
+// reader from the name's extension, so the caller passes a name like "mem.jpg".
+extern "C" int hfc_oiio_input_open_mem(const void *data, size_t n, const char *name,
+                                       const char *label, hfc_oiio_input **out,
+                                       hfc_oiio_spec *spec) {
+  *out = nullptr;
+  std::memset(spec, 0, sizeof *spec);
+  try {
+    auto proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(data, n);
+    ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    // The readers take the proxy from the configuration hint; OIIO 2.4's JPEG reader ignores
+    // the one passed to open() and looks for the file instead.
+    void *pp = proxy.get();
+    config.attribute("oiio:ioproxy", TypeDesc::PTR, &pp);
+    auto in = ImageInput::open(name, &config, proxy.get());
+    if (!in) {
+      std::string err = one_line(global_error(), name);
+      return corrupt(label, format_from_ext(name), err);
+    }
+    const ImageSpec &s = in->spec();
+    std::string fmt = format_from_oiio(in->format_name());
+    if (s.width <= 0 || s.height <= 0 || s.depth > 1 || s.nchannels <= 0 ||
+        s.width > HFC_IMAGE_MAX_DIM || s.height > HFC_IMAGE_MAX_DIM) {
+      in->geterror();
+      global_error();
+      return hfc_error_set(HFC_ERANGE, "%s: %s image has an unsupported size %dx%d", label,
+                           fmt.c_str(), s.width, s.height);
+    }
+    spec->width = s.width;
+    spec->height = s.height;
+    spec->channels = s.nchannels;
+    spec->type = from_typedesc(s.format);
+    std::snprintf(spec->format, sizeof spec->format, "%s", fmt.c_str());
+    auto *h = new InputHandle{std::move(proxy), std::move(in), name, label, fmt};
+    *out = reinterpret_cast<hfc_oiio_input *>(h);
+    return HFC_OK;
+  } catch (const std::bad_alloc &) {
+    global_error();
+    return hfc_error_set(HFC_ENOMEM, "%s: out of memory", label);
+  } catch (const std::exception &e) {
+    global_error();
+    return corrupt(label, format_from_ext(name), one_line(e.what(), name));
   } catch (...) {
     global_error();
     return hfc_error_set(HFC_EINTERNAL, "%s: unknown exception in OpenImageIO", label);

@@ -29,6 +29,11 @@ typedef struct hfc_oiio_spec {
 int hfc_oiio_input_open(const char *path, const char *label, hfc_oiio_input **out,
                         hfc_oiio_spec *spec);
 
+/* Like hfc_oiio_input_open for an encoded image held in memory (borrowed; it must stay valid
+ * until hfc_oiio_input_close). `name` only picks the reader by its extension ("mem.jpg"). */
+int hfc_oiio_input_open_mem(const void *data, size_t n, const char *name, const char *label,
+                            hfc_oiio_input **out, hfc_oiio_spec *spec);
+
 /* Reads the first `channels` channels of subimage 0 as `type` into data (rows `row_stride`
  * bytes apart, pixels tightly packed). Any decoder error or warning (a truncated JPEG
  * "succeeds" with a warning in libjpeg) fails with HFC_EFORMAT. */
