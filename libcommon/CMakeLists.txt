@@ -22,3 +22,7 @@ target_include_directories(hfc_common PRIVATE ${OpenCV_INCLUDE_DIRS})
 # default handlers in place, and they print to stderr on corrupt files.
 find_package(PNG REQUIRED)
 target_link_libraries(hfc_common PRIVATE PNG::PNG)
+# Neural-network GEMMs (nn/): OpenBLAS's CBLAS, found through pkg-config (Debian libopenblas-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+target_link_libraries(hfc_common PRIVATE PkgConfig::OPENBLAS)
