@@ -73,7 +73,7 @@ endif()
 
 find_package(OpenMP REQUIRED COMPONENTS C CXX)
 find_package(OpenImageIO CONFIG REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco)
 find_package(cJSON CONFIG REQUIRED)
 
 enable_testing()

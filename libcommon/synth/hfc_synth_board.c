@@ -1,0 +1,287 @@
+/* Calibration-board sequences: a chessboard and a ChArUco board moved through every camera's
+ * view, in the empty studio, with their exact poses.
+ *
+ * A planar board seen by a pinhole camera is exactly a homography of its texture,
+ * H = K [r1 r2 t] (board frame to pixels), so the board is rendered without the rasteriser:
+ * each of the ssaa x ssaa samples of a pixel is mapped back onto the board plane (the inverse
+ * homography, computed as a ray-plane intersection, which also tells the front from the back
+ * and what is behind the camera), the texture is evaluated there (the chessboard
+ * analytically, the ChArUco board as a high-resolution texture from OpenCV, nearest texel),
+ * and the samples are averaged. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cjson/cJSON.h>
+
+#include "core/hfc_alloc.h"
+#include "core/hfc_atomic.h"
+#include "core/hfc_error.h"
+#include "core/hfc_path.h"
+#include "geom/hfc_camera.h"
+#include "shim/hfc_aruco_shim.h"
+#include "synth/hfc_synth_internal.h"
+
+enum { BOARD_CHESS = 0, BOARD_CHARUCO = 1, N_BOARD_KINDS = 2 };
+
+typedef struct board_spec {
+  const char *name; /* folder under boards/ */
+  int squares_x, squares_y;
+  double square; /* metres */
+  double margin; /* white border around the squares, metres */
+  double marker_ratio;
+  int dict;
+} board_spec;
+
+static const board_spec SPECS[N_BOARD_KINDS] = {
+    {"chessboard", 10, 7, 0.07, 0.035, 0, 0},
+    {"charuco", 8, 6, 0.08, 0.04, 0.75, HFC_ARUCO_DICT_5X5_100}};
+
+#define CHARUCO_PPS 96 /* texture pixels per square */
+#define PAPER_WHITE 0.85
+#define INK_BLACK 0.04
+#define BACK_GREY 0.40
+
+typedef struct board_pose {
+  double R[9], t[3]; /* world from board: X_w = R X_b + t */
+  int facing_camera;
+} board_pose;
+
+typedef struct board_job {
+  const hfc_synth_opts *o;
+  const hfc_synth_camera *cams;
+  const hfc__backdrop *backdrops;
+  const board_spec *spec;
+  const hfc_image *texture; /* ChArUco texture or NULL */
+  const board_pose *poses;
+  char dir[4096]; /* boards/<name> */
+} board_job;
+
+static void matmul3(const double A[9], const double B[9], double C[9]) {
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++)
+      C[3 * r + c] = A[3 * r] * B[c] + A[3 * r + 1] * B[3 + c] + A[3 * r + 2] * B[6 + c];
+}
+
+/* Board poses: frame b faces camera b % n_cameras, at 40-65% of the ring radius from it,
+ * shifted sideways within the view and tilted up to 35 degrees. */
+static void make_poses(const hfc_synth_opts *o, const hfc_synth_camera *cams,
+                       const board_spec *spec, int kind, board_pose *poses) {
+  double bw = spec->squares_x * spec->square, bh = spec->squares_y * spec->square;
+  for (int b = 0; b < o->n_board_frames; b++) {
+    hfc__rng r;
+    hfc__rng_init(&r, o->seed, HFC__TAG_BOARD, (uint64_t)kind, (uint64_t)b);
+    int k = b % o->n_cameras;
+    const hfc_synth_camera *c = &cams[k];
+    double dist = hfc__rng_range(&r, 0.40, 0.65) * o->radius;
+    double half_w = 0.5 * c->width / c->fx * dist, half_h = 0.5 * c->height / c->fy * dist;
+    double spare_x = fmax(0.0, half_w - 0.6 * bw), spare_y = fmax(0.0, half_h - 0.6 * bh);
+    double Xc[3] = {hfc__rng_range(&r, -0.6, 0.6) * spare_x,
+                    hfc__rng_range(&r, -0.6, 0.6) * spare_y, dist};
+    double tilt[3] = {hfc__rng_range(&r, -0.6, 0.6), hfc__rng_range(&r, -0.6, 0.6),
+                      hfc__rng_range(&r, -0.25, 0.25)};
+    double Rt[9], Rcb[9], Rcw_T[9];
+    hfc_rot_rodrigues_to_matrix(tilt, Rt);
+    /* Board axes start aligned with the camera's (x right, y down, z away from it). */
+    memcpy(Rcb, Rt, sizeof Rcb);
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) Rcw_T[3 * i + j] = c->R[3 * j + i];
+    matmul3(Rcw_T, Rcb, poses[b].R);
+    /* Board centre (bw/2, bh/2, 0) sits at Xc: t_cam = Xc - Rcb * centre. */
+    double ctr[3] = {0.5 * bw, 0.5 * bh, 0}, tc[3];
+    for (int i = 0; i < 3; i++)
+      tc[i] = Xc[i] - (Rcb[3 * i] * ctr[0] + Rcb[3 * i + 1] * ctr[1] + Rcb[3 * i + 2] * ctr[2]);
+    /* World: X_w = R_c^T (X_c - t_c). */
+    for (int i = 0; i < 3; i++) {
+      double v = 0;
+      for (int j = 0; j < 3; j++) v += c->R[3 * j + i] * (tc[j] - c->t[j]);
+      poses[b].t[i] = v;
+    }
+    poses[b].facing_camera = k;
+  }
+}
+
+/* Printed reflectance at board point (X, Y) metres; -1 outside the board. */
+static double board_albedo(const board_spec *s, const hfc_image *tex, double X, double Y) {
+  double bw = s->squares_x * s->square, bh = s->squares_y * s->square;
+  if (X < -s->margin || Y < -s->margin || X > bw + s->margin || Y > bh + s->margin) return -1;
+  if (X < 0 || Y < 0 || X >= bw || Y >= bh) return PAPER_WHITE;
+  if (!tex) {
+    long i = (long)floor(X / s->square), j = (long)floor(Y / s->square);
+    return ((i + j) & 1) ? PAPER_WHITE : INK_BLACK;
+  }
+  double scale = tex->width / bw;
+  int tx = (int)(X * scale), ty = (int)(Y * scale);
+  if (tx >= tex->width) tx = tex->width - 1;
+  if (ty >= tex->height) ty = tex->height - 1;
+  uint8_t v = ((const uint8_t *)hfc_image_row(tex, ty))[tx];
+  return INK_BLACK + (PAPER_WHITE - INK_BLACK) * (v / 255.0);
+}
+
+static int render_item(void *ctx, int item) {
+  const board_job *J = ctx;
+  const hfc_synth_opts *o = J->o;
+  int b = item / o->n_cameras, k = item % o->n_cameras;
+  const hfc_synth_camera *c = &J->cams[k];
+  const board_pose *P = &J->poses[b];
+  int rc = HFC_OK;
+  hfc_image *img = NULL;
+  char path[4200];
+  HFC_CHECK_GOTO(rc, hfc__backdrop_render(&J->backdrops[k], NULL, &img), out);
+  /* Board in camera coordinates: R' = R_c R_wb, t' = R_c t_wb + t_c; plane normal = R'[:, 2]. */
+  double Rp[9], tp[3], nrm[3];
+  matmul3(c->R, P->R, Rp);
+  for (int i = 0; i < 3; i++)
+    tp[i] = c->R[3 * i] * P->t[0] + c->R[3 * i + 1] * P->t[1] + c->R[3 * i + 2] * P->t[2] + c->t[i];
+  for (int i = 0; i < 3; i++) nrm[i] = Rp[3 * i + 2];
+  double nt = nrm[0] * tp[0] + nrm[1] * tp[1] + nrm[2] * tp[2];
+  /* Lambertian shade of the board under the studio's key light (from above). */
+  double Lw[3] = {0.2, 0.95, 0.25}, nw[3] = {P->R[2], P->R[5], P->R[8]};
+  double ln = sqrt(Lw[0] * Lw[0] + Lw[1] * Lw[1] + Lw[2] * Lw[2]);
+  double shade = 0.72 + 0.28 * fabs(nw[0] * Lw[0] + nw[1] * Lw[1] + nw[2] * Lw[2]) / ln;
+  int S = o->ssaa;
+  float *px = img->data;
+  for (int y = 0; y < c->height; y++)
+    for (int x = 0; x < c->width; x++) {
+      double acc = 0;
+      int hits = 0;
+      for (int sy = 0; sy < S; sy++)
+        for (int sx = 0; sx < S; sx++) {
+          double d[3] = {(x + (sx + 0.5) / S - c->cx) / c->fx, (y + (sy + 0.5) / S - c->cy) / c->fy,
+                         1.0};
+          double nd = nrm[0] * d[0] + nrm[1] * d[1] + nrm[2] * d[2];
+          if (fabs(nd) < 1e-12) continue;
+          double s = nt / nd;
+          if (s <= 0) continue;
+          double q[3] = {s * d[0] - tp[0], s * d[1] - tp[1], s * d[2] - tp[2]};
+          double X = Rp[0] * q[0] + Rp[3] * q[1] + Rp[6] * q[2];
+          double Y = Rp[1] * q[0] + Rp[4] * q[1] + Rp[7] * q[2];
+          double a = board_albedo(J->spec, J->texture, X, Y);
+          if (a < 0) continue;
+          /* nd > 0: the camera looks along +z of the board, at its printed side. */
+          acc += (nd > 0 ? a : BACK_GREY) * shade;
+          hits++;
+        }
+      if (!hits) continue;
+      float *p = px + ((size_t)y * c->width + x) * 3;
+      double cover = (double)hits / (S * S), v = acc / hits;
+      for (int ch = 0; ch < 3; ch++) p[ch] = (float)(cover * v + (1 - cover) * p[ch]);
+    }
+  HFC_CHECK_GOTO(rc, hfc__defects_apply(img, o->blur, o->noise,
+                                        hfc__hash(o->seed, HFC__TAG_BOARD, 100, (uint64_t)b), k, b),
+                 out);
+  HFC_CHECK_GOTO(rc, hfc__cam_frame_path(path, sizeof path, J->dir, "images", k, b, ".png"), out);
+  HFC_CHECK_GOTO(rc, hfc_path_mkdirs_for(path), out);
+  HFC_CHECK_GOTO(rc, hfc__write_rgb(path, img, o->jpeg_quality), out);
+out:
+  hfc_image_free(img);
+  return rc;
+}
+
+/* Cameras that see every inner corner of the board from the front. */
+static cJSON *visible_cameras(const board_job *J, const board_pose *P) {
+  const board_spec *s = J->spec;
+  cJSON *arr = cJSON_CreateArray();
+  for (int k = 0; arr && k < J->o->n_cameras; k++) {
+    const hfc_synth_camera *c = &J->cams[k];
+    int ok = 1;
+    double nw[3] = {P->R[2], P->R[5], P->R[8]}, C[3];
+    for (int i = 0; i < 3; i++)
+      C[i] = -(c->R[i] * c->t[0] + c->R[3 + i] * c->t[1] + c->R[6 + i] * c->t[2]);
+    double v[3] = {P->t[0] - C[0], P->t[1] - C[1], P->t[2] - C[2]};
+    if (v[0] * nw[0] + v[1] * nw[1] + v[2] * nw[2] <= 0) ok = 0;
+    for (int j = 1; ok && j < s->squares_y; j++)
+      for (int i = 1; ok && i < s->squares_x; i++) {
+        double Xb[3] = {i * s->square, j * s->square, 0}, Xw[3], uv[2];
+        for (int r = 0; r < 3; r++)
+          Xw[r] = P->R[3 * r] * Xb[0] + P->R[3 * r + 1] * Xb[1] + P->t[r];
+        if (hfc_synth_camera_project(c, Xw, uv) || uv[0] < 0 || uv[1] < 0 || uv[0] > c->width ||
+            uv[1] > c->height)
+          ok = 0;
+      }
+    if (ok) cJSON_AddItemToArray(arr, cJSON_CreateNumber(k));
+  }
+  return arr;
+}
+
+static int write_board_json(const board_job *J, int kind) {
+  const board_spec *s = J->spec;
+  int rc = HFC_OK;
+  char path[4200], *text = NULL;
+  cJSON *root = cJSON_CreateObject(), *frames = NULL;
+  if (!root) return hfc_error_set(HFC_ENOMEM, "synth: out of memory");
+  cJSON_AddStringToObject(root, "type", kind == BOARD_CHESS ? "chessboard" : "charuco");
+  cJSON_AddNumberToObject(root, "squares_x", s->squares_x);
+  cJSON_AddNumberToObject(root, "squares_y", s->squares_y);
+  cJSON_AddNumberToObject(root, "inner_corners_x", s->squares_x - 1);
+  cJSON_AddNumberToObject(root, "inner_corners_y", s->squares_y - 1);
+  cJSON_AddNumberToObject(root, "square_size", s->square);
+  cJSON_AddNumberToObject(root, "margin", s->margin);
+  if (kind == BOARD_CHARUCO) {
+    cJSON_AddNumberToObject(root, "marker_size", s->square * s->marker_ratio);
+    cJSON_AddStringToObject(root, "dictionary", "DICT_5X5_100");
+  }
+  cJSON_AddStringToObject(root, "board_frame",
+                          "origin at the outer top-left corner of the squares, x right, y down, "
+                          "z into the board; inner corner (i, j) at ((i+1) s, (j+1) s, 0)");
+  cJSON_AddStringToObject(root, "pose", "X_world = R X_board + t (R row-major)");
+  frames = cJSON_AddArrayToObject(root, "frames");
+  for (int b = 0; frames && b < J->o->n_board_frames; b++) {
+    const board_pose *P = &J->poses[b];
+    cJSON *f = cJSON_CreateObject();
+    if (!f) break;
+    cJSON_AddItemToArray(frames, f);
+    cJSON_AddNumberToObject(f, "frame", b);
+    cJSON_AddNumberToObject(f, "facing_camera", P->facing_camera);
+    cJSON_AddItemToObject(f, "R", cJSON_CreateDoubleArray(P->R, 9));
+    cJSON_AddItemToObject(f, "t", cJSON_CreateDoubleArray(P->t, 3));
+    cJSON_AddItemToObject(f, "cameras_seeing_all_corners", visible_cameras(J, P));
+  }
+  text = cJSON_PrintUnformatted(root);
+  if (!text) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "synth: out of memory");
+  HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, J->dir, "gt/board.json"), out);
+  HFC_CHECK_GOTO(rc, hfc_path_mkdirs_for(path), out);
+  size_t n = strlen(text);
+  text[n] = '\n'; /* cJSON's terminator becomes the final newline */
+  rc = hfc_atomic_write_buffer(path, text, n + 1);
+out:
+  free(text);
+  cJSON_Delete(root);
+  return rc;
+}
+
+int hfc__boards_render(const hfc_synth_opts *o, const hfc_synth_camera *cams,
+                       const hfc__backdrop *backdrops, const double target[3]) {
+  (void)target;
+  if (o->n_board_frames <= 0) return HFC_OK;
+  int rc = HFC_OK;
+  board_pose *poses = NULL;
+  hfc_image *tex = NULL;
+  HFC_NEW_ARRAY(poses, (size_t)o->n_board_frames);
+  if (!poses) return HFC_ENOMEM;
+  for (int kind = 0; kind < N_BOARD_KINDS; kind++) {
+    board_job J = {o, cams, backdrops, &SPECS[kind], NULL, poses, ""};
+    if (kind == BOARD_CHARUCO) {
+      HFC_CHECK_GOTO(rc,
+                     hfc_aruco_charuco_texture(SPECS[kind].squares_x, SPECS[kind].squares_y,
+                                               SPECS[kind].marker_ratio, SPECS[kind].dict,
+                                               CHARUCO_PPS, &tex),
+                     out);
+      J.texture = tex;
+    }
+    int n = snprintf(J.dir, sizeof J.dir, "%s/boards/%s", o->out_dir, SPECS[kind].name);
+    if (n < 0 || (size_t)n >= sizeof J.dir)
+      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: path too long", o->out_dir);
+    make_poses(o, cams, &SPECS[kind], kind, poses);
+    HFC_CHECK_GOTO(rc, hfc__write_calib(J.dir, cams, o->n_cameras, o->n_board_frames), out);
+    HFC_CHECK_GOTO(rc, hfc__parallel_items(o->n_board_frames * o->n_cameras, render_item, &J), out);
+    HFC_CHECK_GOTO(rc, write_board_json(&J, kind), out);
+    hfc_image_free(tex);
+    tex = NULL;
+  }
+out:
+  hfc_image_free(tex);
+  free(poses);
+  return rc;
+}
