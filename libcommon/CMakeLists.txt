@@ -22,3 +22,16 @@ target_include_directories(hfc_common PRIVATE ${OpenCV_INCLUDE_DIRS})
 # default handlers in place, and they print to stderr on corrupt files.
 find_package(PNG REQUIRED)
 target_link_libraries(hfc_common PRIVATE PNG::PNG)
+# oneDNN is the fast convolution path (nn/hfc_nn_conv_dnnl.c); without it the im2col + BLAS
+# reference is used.
+# Debian's dnnl-config.cmake demands OpenCL (its GPU runtime), so find the C library directly.
+find_path(HFC_DNNL_INCLUDE_DIR dnnl.h)
+find_library(HFC_DNNL_LIBRARY dnnl)
+if(HFC_DNNL_INCLUDE_DIR AND HFC_DNNL_LIBRARY)
+  target_include_directories(hfc_common PRIVATE ${HFC_DNNL_INCLUDE_DIR})
+  target_link_libraries(hfc_common PRIVATE ${HFC_DNNL_LIBRARY})
+  target_compile_definitions(hfc_common PRIVATE HFC_HAVE_DNNL)
+  message(STATUS "hifecap: oneDNN found (${HFC_DNNL_LIBRARY}): fast convolution path on")
+else()
+  message(STATUS "hifecap: oneDNN not found: convolutions use the im2col + BLAS reference")
+endif()
