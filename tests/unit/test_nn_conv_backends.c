@@ -144,7 +144,7 @@ static void test_shape_check_rejects(void **state) {
   hfc_nn_conv2d_shape s = {1, 3, 4, 4, 6, 3, 3, 1, 1, 0, 0, 1, 1, 2, 0, 0};
   HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&s), "groups");
   hfc_nn_conv2d_shape e = {1, 3, 2, 2, 6, 5, 5, 1, 1, 0, 0, 1, 1, 1, 0, 0};
-  HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&e), "empty");
+  HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&e), "smaller than the dilated kernel");
 }
 
 int main(void) {
