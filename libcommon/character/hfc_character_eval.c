@@ -36,15 +36,18 @@ struct hfc_character_eval {
   double *skin_w; /* [nv n_inf] renormalised */
   double *node_w; /* [nv n_slots] renormalised */
   double *g;      /* [3 nn] node positions */
-  /* Inverse tables: slots (i * width + s) of each joint / node, in vertex order. */
-  uint32_t *joint_offsets, *joint_slots;
-  uint32_t *node_offsets, *node_slots;
+  /* Inverse tables: the slots e = i * width + s of each joint / node in vertex order, with
+   * their vertex i and weight beside them (an integer division per slot would cost more than
+   * the arithmetic it feeds). */
+  uint32_t *joint_offsets, *joint_slots, *joint_verts;
+  uint32_t *node_offsets, *node_verts; /* nodes need no slot index */
+  double *joint_w, *node_w_inv;
   /* Forward state. */
   int have_run;
   double *x1;        /* [3 nv] blendshaped positions (when blendshapes are active) */
   const double *x1c; /* x1 or x0 */
   double *x3, *Y;    /* [3 nv] */
-  double *A, *R;     /* [3 nn], [9 nn] */
+  double *A, *R, *N; /* [3 nn], [9 nn], [12 nn] node rotations and affines */
   double *Q;         /* [8 nj] joint dual quaternions (DQS) */
   double *blend;     /* [8 nv] per-vertex blends (DQS) */
   int8_t *signs;     /* [nv n_inf] antipodality signs (DQS) */
@@ -64,12 +67,16 @@ void hfc_character_eval_free(hfc_character_eval *ev) {
   free(ev->joint_offsets);
   free(ev->joint_slots);
   free(ev->node_offsets);
-  free(ev->node_slots);
+  free(ev->joint_verts);
+  free(ev->node_verts);
+  free(ev->joint_w);
+  free(ev->node_w_inv);
   free(ev->x1);
   free(ev->x3);
   free(ev->Y);
   free(ev->A);
   free(ev->R);
+  free(ev->N);
   free(ev->Q);
   free(ev->blend);
   free(ev->signs);
@@ -95,26 +102,40 @@ static void normalise_weights(const int32_t *idx, const float *w, size_t nv, siz
   }
 }
 
-/* CSR of the slots with a positive weight per target, in slot (= vertex) order. */
-static int invert_table(const int32_t *idx, const double *w, size_t n_slots_total,
-                        size_t n_targets, uint32_t **offsets_out, uint32_t **slots_out) {
+/* CSR of the slots with a positive weight per target, in slot (= vertex) order, with each
+ * slot's vertex and weight; slots_out may be NULL. */
+static int invert_table(const int32_t *idx, const double *w, size_t n_slots_total, size_t width,
+                        size_t n_targets, uint32_t **offsets_out, uint32_t **slots_out,
+                        uint32_t **verts_out, double **weights_out) {
   uint32_t *off = hfc_calloc_array(n_targets + 1, sizeof *off);
   if (!off) return HFC_ENOMEM;
   for (size_t e = 0; e < n_slots_total; e++)
     if (idx[e] >= 0 && w[e] > 0.0) off[idx[e] + 1]++;
   for (size_t k = 0; k < n_targets; k++) off[k + 1] += off[k];
   uint32_t *slots = hfc_malloc_array(off[n_targets], sizeof *slots);
+  uint32_t *verts = hfc_malloc_array(off[n_targets], sizeof *verts);
+  double *wts = hfc_malloc_array(off[n_targets], sizeof *wts);
   uint32_t *fill = hfc_malloc_array(n_targets + 1, sizeof *fill);
-  if (!slots || !fill) {
-    free(off), free(slots), free(fill);
+  if (!slots || !verts || !wts || !fill) {
+    free(off), free(slots), free(verts), free(wts), free(fill);
     return HFC_ENOMEM;
   }
   memcpy(fill, off, (n_targets + 1) * sizeof *fill);
   for (size_t e = 0; e < n_slots_total; e++)
-    if (idx[e] >= 0 && w[e] > 0.0) slots[fill[idx[e]]++] = (uint32_t)e;
+    if (idx[e] >= 0 && w[e] > 0.0) {
+      uint32_t at = fill[idx[e]]++;
+      slots[at] = (uint32_t)e;
+      verts[at] = (uint32_t)(e / width);
+      wts[at] = w[e];
+    }
   free(fill);
   *offsets_out = off;
-  *slots_out = slots;
+  if (slots_out)
+    *slots_out = slots;
+  else
+    free(slots);
+  *verts_out = verts;
+  *weights_out = wts;
   return HFC_OK;
 }
 
@@ -154,6 +175,7 @@ int hfc_character_eval_create(const hfc_character *c, const hfc_character_eval_o
   HFC_NEW_ARRAY(ev->Y, nv3);
   HFC_NEW_ZEROED(ev->A, 3 * nn + 1);
   HFC_NEW_ARRAY(ev->R, 9 * nn + 1);
+  HFC_NEW_ARRAY(ev->N, 12 * nn + 1);
   HFC_NEW_ARRAY(ev->Q, 8 * nj);
   HFC_NEW_ARRAY(ev->lm, 3 * ev->nl + 1);
   HFC_NEW_ARRAY(ev->g3, nv3);
@@ -167,21 +189,23 @@ int hfc_character_eval_create(const hfc_character *c, const hfc_character_eval_o
     HFC_NEW_ARRAY(ev->db, 8 * nv);
   }
   if (!ev->x0 || !ev->skin_w || !ev->node_w || !ev->g || !ev->x1 || !ev->x3 || !ev->Y || !ev->A ||
-      !ev->R || !ev->Q || !ev->lm || !ev->g3 || !ev->g1 || !ev->dM || !ev->dG || !ev->dQ ||
+      !ev->R || !ev->N || !ev->Q || !ev->lm || !ev->g3 || !ev->g1 || !ev->dM || !ev->dG || !ev->dQ ||
       (mode == HFC_SKINNING_DQS && (!ev->blend || !ev->signs || !ev->db)))
     HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory for the evaluator", label);
   for (size_t e = 0; e < nv3; e++) ev->x0[e] = c->mesh->positions[e];
   normalise_weights(c->skin_joints, c->skin_weights, nv, ev->n_inf, ev->skin_w);
   HFC_CHECK_GOTO(rc,
-                 invert_table(c->skin_joints, ev->skin_w, nv * ev->n_inf, nj, &ev->joint_offsets,
-                              &ev->joint_slots),
+                 invert_table(c->skin_joints, ev->skin_w, nv * ev->n_inf, ev->n_inf, nj,
+                              &ev->joint_offsets, &ev->joint_slots, &ev->joint_verts,
+                              &ev->joint_w),
                  fail);
   if (nn) {
     for (size_t e = 0; e < 3 * nn; e++) ev->g[e] = c->graph_nodes[e];
     normalise_weights(c->vertex_nodes, c->vertex_node_weights, nv, ev->n_slots, ev->node_w);
     HFC_CHECK_GOTO(rc,
-                   invert_table(c->vertex_nodes, ev->node_w, nv * ev->n_slots, nn,
-                                &ev->node_offsets, &ev->node_slots),
+                   invert_table(c->vertex_nodes, ev->node_w, nv * ev->n_slots, ev->n_slots, nn,
+                                &ev->node_offsets, NULL, &ev->node_verts,
+                                &ev->node_w_inv),
                    fail);
   }
   *out = ev;
@@ -207,7 +231,11 @@ int hfc_character_eval_run(hfc_character_eval *ev, const hfc_character_params *p
       memset(ev->A, 0, 3 * nn * sizeof *ev->A);
     long n_nodes = (long)nn;
 #pragma omp parallel for schedule(static)
-    for (long k = 0; k < n_nodes; k++) hfc_deform_node_rotations(1, ev->A + 3 * k, ev->R + 9 * k);
+    for (long k = 0; k < n_nodes; k++) {
+      hfc_deform_node_rotations(1, ev->A + 3 * k, ev->R + 9 * k);
+      hfc_deform_node_affines(1, ev->g + 3 * k, ev->R + 9 * k, p->T ? p->T + 3 * k : NULL,
+                              ev->N + 12 * k);
+    }
   }
   ev->x1c = ev->x0;
   if (p->beta && ev->nb) {
@@ -216,15 +244,15 @@ int hfc_character_eval_run(hfc_character_eval *ev, const hfc_character_params *p
                            ev->x1);
     ev->x1c = ev->x1;
   }
-  const double *x1 = ev->x1c, *T = p->T, *d = p->d;
+  const double *x1 = ev->x1c, *d = p->d;
   long n_blocks = (long)ev->n_blocks;
 #pragma omp parallel for schedule(static)
   for (long blk = 0; blk < n_blocks; blk++) {
     size_t i0 = (size_t)blk * BLOCK, n = ev->nv - i0 < BLOCK ? ev->nv - i0 : BLOCK;
     double *x3 = ev->x3 + 3 * i0;
     if (nn)
-      hfc_deform_embedded(n, ev->n_slots, c->vertex_nodes + i0 * ev->n_slots,
-                          ev->node_w + i0 * ev->n_slots, ev->g, ev->R, T, x1 + 3 * i0, x3);
+      hfc_deform_embedded_affine(n, ev->n_slots, c->vertex_nodes + i0 * ev->n_slots,
+                                 ev->node_w + i0 * ev->n_slots, ev->N, x1 + 3 * i0, x3);
     else
       memcpy(x3, x1 + 3 * i0, 3 * n * sizeof *x3);
     if (d)
@@ -252,52 +280,50 @@ int hfc_character_eval_run(hfc_character_eval *ev, const hfc_character_params *p
 static void gather_joint(const hfc_character_eval *ev, size_t j, const double *dY) {
   uint32_t s0 = ev->joint_offsets[j], s1 = ev->joint_offsets[j + 1];
   if (ev->mode == HFC_SKINNING_LBS) {
-    double acc[12] = {0};
+    double m00 = 0, m01 = 0, m02 = 0, m03 = 0, m10 = 0, m11 = 0, m12 = 0, m13 = 0;
+    double m20 = 0, m21 = 0, m22 = 0, m23 = 0;
     for (uint32_t s = s0; s < s1; s++) {
-      uint32_t e = ev->joint_slots[s];
-      size_t i = e / ev->n_inf;
-      const double *p = ev->x3 + 3 * i, *g = dY + 3 * i, w = ev->skin_w[e];
-      for (int r = 0; r < 3; r++) {
-        double wg = w * g[r];
-        acc[4 * r] += wg * p[0];
-        acc[4 * r + 1] += wg * p[1];
-        acc[4 * r + 2] += wg * p[2];
-        acc[4 * r + 3] += wg;
-      }
+      size_t i = ev->joint_verts[s];
+      const double *p = ev->x3 + 3 * i, *g = dY + 3 * i, w = ev->joint_w[s];
+      double a = w * g[0], b = w * g[1], c = w * g[2], px = p[0], py = p[1], pz = p[2];
+      m00 += a * px, m01 += a * py, m02 += a * pz, m03 += a;
+      m10 += b * px, m11 += b * py, m12 += b * pz, m13 += b;
+      m20 += c * px, m21 += c * py, m22 += c * pz, m23 += c;
     }
-    double *d = ev->dM + 16 * j;
-    memcpy(d, acc, sizeof acc);
-    d[12] = d[13] = d[14] = d[15] = 0.0;
+    const double acc[16] = {m00, m01, m02, m03, m10, m11, m12, m13, m20, m21, m22, m23, 0, 0, 0, 0};
+    memcpy(ev->dM + 16 * j, acc, sizeof acc);
   } else {
     double acc[8] = {0};
     for (uint32_t s = s0; s < s1; s++) {
-      uint32_t e = ev->joint_slots[s];
-      size_t i = e / ev->n_inf;
-      double ws = ev->skin_w[e] * ev->signs[e];
-      const double *b = ev->db + 8 * i;
+      double ws = ev->joint_w[s] * ev->signs[ev->joint_slots[s]];
+      const double *b = ev->db + 8 * (size_t)ev->joint_verts[s];
       for (int a = 0; a < 8; a++) acc[a] += ws * b[a];
     }
     memcpy(ev->dQ + 8 * j, acc, sizeof acc);
   }
 }
 
-/* dL/dR_k and dL/dT_k of one node, gathered over its slots; dR goes to dA. */
+/* dL/dR_k and dL/dT_k of one node, gathered over its slots; dR goes to dA. Scalar accumulators:
+ * arrays indexed in loops stay in memory at -O2 and halve the speed of this hot loop. */
 static void gather_node(const hfc_character_eval *ev, size_t k, const hfc_character_grads *gr) {
-  double dR[9] = {0}, dT[3] = {0};
-  const double *gk = ev->g + 3 * k;
+  const double gx = ev->g[3 * k], gy = ev->g[3 * k + 1], gz = ev->g[3 * k + 2];
+  double r00 = 0, r01 = 0, r02 = 0, r10 = 0, r11 = 0, r12 = 0, r20 = 0, r21 = 0, r22 = 0;
+  double t0 = 0, t1 = 0, t2 = 0;
   for (uint32_t s = ev->node_offsets[k]; s < ev->node_offsets[k + 1]; s++) {
-    uint32_t e = ev->node_slots[s];
-    size_t i = e / ev->n_slots;
-    const double *gy = ev->g3 + 3 * i, *p = ev->x1c + 3 * i, w = ev->node_w[e];
-    double wg[3] = {w * gy[0], w * gy[1], w * gy[2]};
-    double q[3] = {p[0] - gk[0], p[1] - gk[1], p[2] - gk[2]};
-    for (int r = 0; r < 3; r++) {
-      dT[r] += wg[r];
-      for (int cc = 0; cc < 3; cc++) dR[3 * r + cc] += wg[r] * q[cc];
-    }
+    size_t i = ev->node_verts[s];
+    const double *dy = ev->g3 + 3 * i, *p = ev->x1c + 3 * i, w = ev->node_w_inv[s];
+    double a = w * dy[0], b = w * dy[1], c = w * dy[2];
+    double qx = p[0] - gx, qy = p[1] - gy, qz = p[2] - gz;
+    t0 += a, t1 += b, t2 += c;
+    r00 += a * qx, r01 += a * qy, r02 += a * qz;
+    r10 += b * qx, r11 += b * qy, r12 += b * qz;
+    r20 += c * qx, r21 += c * qy, r22 += c * qz;
   }
-  if (gr->T) memcpy(gr->T + 3 * k, dT, sizeof dT);
-  if (gr->A) hfc_fk_rodrigues_vjp(ev->A + 3 * k, dR, gr->A + 3 * k);
+  if (gr->T) gr->T[3 * k] = t0, gr->T[3 * k + 1] = t1, gr->T[3 * k + 2] = t2;
+  if (gr->A) {
+    const double dR[9] = {r00, r01, r02, r10, r11, r12, r20, r21, r22};
+    hfc_fk_rodrigues_vjp(ev->A + 3 * k, dR, gr->A + 3 * k);
+  }
 }
 
 int hfc_character_eval_vjp(hfc_character_eval *ev, const double *dY, const double *dlandmarks,

@@ -71,6 +71,36 @@ void hfc_deform_embedded(size_t n_vertices, size_t n_slots, const int32_t *nodes
   }
 }
 
+void hfc_deform_node_affines(size_t n_nodes, const double *g, const double *R, const double *T,
+                             double *N) {
+  for (size_t k = 0; k < n_nodes; k++) {
+    const double *gk = g + 3 * k, *Rk = R + 9 * k;
+    double *n = N + 12 * k;
+    for (int r = 0; r < 3; r++) {
+      n[4 * r] = Rk[3 * r], n[4 * r + 1] = Rk[3 * r + 1], n[4 * r + 2] = Rk[3 * r + 2];
+      /* Exactly 0 for R = I and T = 0, so the rest pose stays exact. */
+      double Rg = Rk[3 * r] * gk[0] + Rk[3 * r + 1] * gk[1] + Rk[3 * r + 2] * gk[2];
+      n[4 * r + 3] = (gk[r] - Rg) + (T ? T[3 * k + r] : 0.0);
+    }
+  }
+}
+
+void hfc_deform_embedded_affine(size_t n_vertices, size_t n_slots, const int32_t *nodes,
+                                const double *weights, const double *N, const double *x, double *y) {
+  for (size_t i = 0; i < n_vertices; i++) {
+    const int32_t *nd = nodes + i * n_slots;
+    const double *wt = weights + i * n_slots, *p = x + 3 * i;
+    double B[12] = {0};
+    for (size_t s = 0; s < n_slots; s++) {
+      if (nd[s] < 0) continue;
+      const double *n = N + 12 * (size_t)nd[s], w = wt[s];
+      for (int e = 0; e < 12; e++) B[e] += w * n[e];
+    }
+    for (int r = 0; r < 3; r++)
+      y[3 * i + r] = B[4 * r] * p[0] + B[4 * r + 1] * p[1] + B[4 * r + 2] * p[2] + B[4 * r + 3];
+  }
+}
+
 void hfc_deform_embedded_vjp(size_t n_vertices, size_t n_slots, const int32_t *nodes,
                              const double *weights, const double *g, const double *R,
                              const double *x, const double *dy, double *dx, double *dR, double *dT) {

@@ -34,6 +34,12 @@ void hfc_deform_node_rotations_vjp(size_t n_nodes, const double *A, const double
 void hfc_deform_embedded(size_t n_vertices, size_t n_slots, const int32_t *nodes,
                          const double *weights, const double *g, const double *R, const double *T,
                          const double *x, double *y);
+/* The same map, faster: N [12 * n_nodes] = the 3x4 affine [R_k | g_k + T_k - R_k g_k] of each
+ * node (T NULL: zeros), and y_i = (sum_k v_ik N_k) [x_i; 1]. */
+void hfc_deform_node_affines(size_t n_nodes, const double *g, const double *R, const double *T,
+                             double *N);
+void hfc_deform_embedded_affine(size_t n_vertices, size_t n_slots, const int32_t *nodes,
+                                const double *weights, const double *N, const double *x, double *y);
 /* dx += sum_k v_ik R_k^T dy_i;  dR_k += sum_i v_ik dy_i (x_i - g_k)^T;  dT_k += sum_i v_ik dy_i. */
 void hfc_deform_embedded_vjp(size_t n_vertices, size_t n_slots, const int32_t *nodes,
                              const double *weights, const double *g, const double *R,
