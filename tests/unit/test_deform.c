@@ -94,6 +94,23 @@ static void test_embedded_rest(void **state) {
   HFC_ASSERT_NEAR(q[2], k.g[8], 1e-15);
 }
 
+static void test_embedded_affine_form(void **state) {
+  (void)state;
+  ed_case k;
+  make_case(12, &k);
+  double R[9 * NN], N[12 * NN], y1[3 * NV], y2[3 * NV];
+  hfc_deform_node_rotations(NN, k.A, R);
+  hfc_deform_embedded(NV, NS, k.nodes, k.w, k.g, R, k.T, k.x, y1);
+  hfc_deform_node_affines(NN, k.g, R, k.T, N);
+  hfc_deform_embedded_affine(NV, NS, k.nodes, k.w, N, k.x, y2);
+  for (size_t e = 0; e < 3 * NV; e++) HFC_ASSERT_NEAR(y2[e], y1[e], 1e-14);
+  /* At rest the affine form is the identity to rounding. */
+  hfc_deform_node_rotations(NN, NULL, R);
+  hfc_deform_node_affines(NN, k.g, R, NULL, N);
+  hfc_deform_embedded_affine(NV, NS, k.nodes, k.w, N, k.x, y2);
+  for (size_t e = 0; e < 3 * NV; e++) HFC_ASSERT_NEAR(y2[e], k.x[e], 1e-15);
+}
+
 static void test_blendshape_gradient(void **state) {
   (void)state;
   /* Two shapes over 5 vertices, one vertex shared. */
@@ -126,6 +143,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_embedded_gradient),
       cmocka_unit_test(test_embedded_rest),
+      cmocka_unit_test(test_embedded_affine_form),
       cmocka_unit_test(test_blendshape_gradient),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
