@@ -1886,6 +1886,7 @@ static int read_character(reader *r, hfc_character *c) {
   prim_data *prims = NULL;
   size_t n_prims = 0;
   int32_t *jmap = NULL;
+  uint32_t *sizes = NULL, *tri_all = NULL;
   HFC_CHECK_GOTO(rc, build_graph(r, &g), out);
   int64_t mnode = -1;
   for (size_t i = 0; i < g.n && mnode < 0; i++) {
@@ -1937,7 +1938,6 @@ static int read_character(reader *r, hfc_character *c) {
                    (has_col ? HFC_MESH_COLORS : 0);
   const cJSON *mx = r->ours ? cJSON_GetObjectItemCaseSensitive(r->hx, "mesh") : NULL;
   const cJSON *fs = cJSON_GetObjectItemCaseSensitive(mx, "faceSizes");
-  uint32_t *sizes = NULL;
   size_t n_faces = ni / 3;
   if (fs) {
     size_t nf;
@@ -1947,14 +1947,12 @@ static int read_character(reader *r, hfc_character *c) {
     uint64_t tris = 0;
     for (size_t f = 0; f < nf; f++) {
       if (sizes[f] < 3) {
-        free(sizes);
         HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap extras: face %zu has %u corners",
                       r->label, f, sizes[f]);
       }
       tris += sizes[f] - 2;
     }
     if (tris * 3 != ni) {
-      free(sizes);
       HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap faceSizes do not match the triangles",
                     r->label);
     }
@@ -1962,10 +1960,7 @@ static int read_character(reader *r, hfc_character *c) {
   }
   size_t n_corners = fs ? ni - 2 * (ni / 3 - n_faces) : ni; /* k corners per k - 2 triangles */
   rc = hfc_mesh_create(nv, n_faces, n_corners, attrs, &c->mesh);
-  if (rc < 0) {
-    free(sizes);
-    goto out;
-  }
+  if (rc < 0) goto out;
   hfc_mesh *m = c->mesh;
   size_t K = 4 * (size_t)n_sets;
   c->n_influences = K;
@@ -1973,15 +1968,11 @@ static int read_character(reader *r, hfc_character *c) {
   HFC_NEW_ARRAY(c->skin_weights, nv * K);
   if (has_rig) HFC_NEW_ARRAY(c->rigidity, nv);
   if (!c->skin_joints || !c->skin_weights || (has_rig && !c->rigidity)) {
-    free(sizes);
     HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   }
   size_t v0 = 0, t0 = 0, corner = 0, face = 0;
-  uint32_t *tri_all = hfc_malloc_array(ni ? ni : 1, sizeof(uint32_t));
-  if (!tri_all) {
-    free(sizes);
-    HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
-  }
+  tri_all = hfc_malloc_array(ni ? ni : 1, sizeof(uint32_t));
+  if (!tri_all) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   for (pi = 0; pi < n_prims; pi++) {
     prim_data *p = &prims[pi];
     memcpy(m->positions + 3 * v0, p->pos, 3 * p->nv * sizeof(float));
@@ -2003,15 +1994,11 @@ static int read_character(reader *r, hfc_character *c) {
         uint32_t jj = p->joints[k / 4][4 * i + k % 4];
         float w = p->weights[k / 4][4 * i + k % 4];
         if (w < 0) {
-          free(sizes);
-          free(tri_all);
           HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: vertex %zu has a negative skin weight",
                         r->label, v0 + i);
         }
         if (w == 0) continue;
         if (jj >= nsj) {
-          free(sizes);
-          free(tri_all);
           HFC_FAIL_GOTO(rc, out, HFC_ERANGE,
                         "%s: vertex %zu has joint index %u out of range (%zu joints)", r->label,
                         v0 + i, jj, nsj);
@@ -2037,8 +2024,6 @@ static int read_character(reader *r, hfc_character *c) {
     for (uint32_t q = 0; q + 2 < k; q++, t++) m->face_vertices[corner++] = tri_all[3 * t + 2];
   }
   m->face_offsets[n_faces] = (uint32_t)corner;
-  free(sizes);
-  free(tri_all);
   /* Into the world frame of the mesh node (hfc_gltf.h). */
   if (!mat_is_identity(X)) {
     double Ninv[16], N[9];
@@ -2122,6 +2107,8 @@ out:
   for (pi = 0; prims && pi < n_prims; pi++) prim_free(&prims[pi]);
   free(prims);
   free(jmap);
+  free(sizes);
+  free(tri_all);
   return rc;
 }
 
@@ -2178,8 +2165,10 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
     json_n = n;
   }
   r.doc = cJSON_ParseWithLength(json, json_n);
-  HFC_RETURN_ERROR_IF(!r.doc || !cJSON_IsObject(r.doc), HFC_EFORMAT, "%s: invalid glTF JSON",
-                      label);
+  if (!cJSON_IsObject(r.doc)) {
+    cJSON_Delete(r.doc);
+    return hfc_error_set(HFC_EFORMAT, "%s: invalid glTF JSON", label);
+  }
   int rc = HFC_OK;
   hfc_character *c = NULL;
   const cJSON *asset = cJSON_GetObjectItemCaseSensitive(r.doc, "asset");
