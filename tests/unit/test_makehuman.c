@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 
 #include "character/hfc_character.h"
+#include "character/hfc_character_eval.h"
 #include "character/hfc_makehuman.h"
 #include "core/hfc_error.h"
 
@@ -568,6 +569,112 @@ static void test_real_clothing(void **state) {
   hfc_character_free(t);
 }
 
+/* Through the evaluator: the rest pose reproduces the mesh and the keypoints; bending the left
+ * elbow moves exactly the vertices weighted to lowerarm01.L or its descendants, and the
+ * keypoints on those joints. An expression moves vertices but no keypoint. */
+static void test_real_eval(void **state) {
+  (void)state;
+  hfc_character *c = load_real(HFC_MAKEHUMAN_RIG_DEFAULT, HFC_MAKEHUMAN_WEIGHTS_REFERENCE,
+                               HFC_MAKEHUMAN_CLOTHING_NONE, 1);
+  size_t nv = c->mesh->n_vertices, nj = c->skeleton.n_joints, nl = c->n_landmarks;
+  double *Y = malloc(3 * nv * sizeof *Y), *L = malloc(3 * nl * sizeof *L);
+  double *L0 = malloc(3 * nl * sizeof *L0), *theta = calloc(c->skeleton.n_dofs, sizeof *theta);
+  double *beta = calloc(c->n_blendshapes, sizeof *beta);
+  uint8_t *moving = calloc(nj, 1);
+  assert_true(Y && L && L0 && theta && beta && moving);
+  HFC_ASSERT_OK(hfc_makehuman_landmark_positions(c, NULL, L0));
+  for (int mode = 0; mode < 2; mode++) {
+    hfc_character_eval_opts eo = {mode ? HFC_SKINNING_LBS : HFC_SKINNING_DQS};
+    hfc_character_eval *ev;
+    HFC_ASSERT_OK(hfc_character_eval_create(c, &eo, &ev));
+    HFC_ASSERT_OK(hfc_character_eval_run(ev, NULL, Y, L));
+    double worst = 0, worst_l = 0;
+    for (size_t i = 0; i < 3 * nv; i++) worst = fmax(worst, fabs(Y[i] - c->mesh->positions[i]));
+    for (size_t i = 0; i < 3 * nl; i++) worst_l = fmax(worst_l, fabs(L[i] - L0[i]));
+    printf("makehuman %s rest pose: max |Y - mesh| %.2e m, max landmark error %.2e m\n",
+           mode ? "LBS" : "DQS", worst, worst_l);
+    HFC_ASSERT_NEAR(worst, 0, 1e-6);
+    HFC_ASSERT_NEAR(worst_l, 0, 1e-12);
+    const double *M = hfc_character_eval_skinning_transforms(ev);
+    double worst_m = 0;
+    for (size_t j = 0; j < nj; j++)
+      for (int k = 0; k < 16; k++)
+        worst_m = fmax(worst_m, fabs(M[16 * j + k] - (k % 5 == 0 ? 1.0 : 0.0)));
+    HFC_ASSERT_NEAR(worst_m, 0, 1e-12);
+
+    int32_t elbow = hfc_skeleton_find(&c->skeleton, "lowerarm01.L");
+    assert_true(elbow > 0);
+    for (size_t j = 0; j < nj; j++)
+      moving[j] =
+          (int32_t)j == elbow || (c->skeleton.parents[j] >= 0 && moving[c->skeleton.parents[j]]);
+    memset(theta, 0, c->skeleton.n_dofs * sizeof *theta);
+    theta[c->skeleton.dof_offsets[elbow] + 0] = 0.8; /* about the bone's X */
+    hfc_character_params p = {.theta = theta};
+    HFC_ASSERT_OK(hfc_character_eval_run(ev, &p, Y, L));
+    size_t n_moved = 0, n_still_bad = 0, n_weighted = 0, n_weighted_still = 0;
+    for (size_t i = 0; i < nv; i++) {
+      double w = 0;
+      for (size_t k = 0; k < c->n_influences; k++) {
+        int32_t j = c->skin_joints[i * c->n_influences + k];
+        if (j >= 0 && moving[j]) w += c->skin_weights[i * c->n_influences + k];
+      }
+      double d = 0;
+      for (int a = 0; a < 3; a++) d = fmax(d, fabs(Y[3 * i + a] - c->mesh->positions[3 * i + a]));
+      if (w == 0) {
+        n_still_bad += d > 1e-6;
+      } else {
+        n_weighted++;
+        n_moved += d > 1e-6;
+        n_weighted_still += w > 0.05 && d < 1e-4;
+      }
+    }
+    printf(
+        "makehuman %s: elbow 0.8 rad: %zu vertices weighted below the elbow, %zu moved, "
+        "%zu unweighted moved\n",
+        mode ? "LBS" : "DQS", n_weighted, n_moved, n_still_bad);
+    assert_int_equal(n_still_bad, 0);
+    assert_int_equal(n_weighted_still, 0);
+    assert_true(n_weighted > 500);
+    /* Keypoints: the left wrist and hand move (by more than 5 cm), the right wrist and the
+     * face stay put to 1e-12. */
+    double dl = 0, dr = 0, df = 0;
+    for (int a = 0; a < 3; a++) {
+      dl = fmax(dl, fabs(L[3 * 7 + a] - L0[3 * 7 + a]));
+      dr = fmax(dr, fabs(L[3 * 4 + a] - L0[3 * 4 + a]));
+      for (int k = 0; k < HFC_MAKEHUMAN_N_FACE; k++)
+        df = fmax(df, fabs(L[3 * (HFC_MAKEHUMAN_KP_FACE + k) + a] -
+                           L0[3 * (HFC_MAKEHUMAN_KP_FACE + k) + a]));
+    }
+    assert_true(dl > 0.05);
+    HFC_ASSERT_NEAR(dr, 0, 1e-12);
+    HFC_ASSERT_NEAR(df, 0, 1e-12);
+    /* The evaluator's posed landmarks equal G_j * offset from its joint transforms. */
+    HFC_ASSERT_OK(hfc_makehuman_landmark_positions(c, hfc_character_eval_joints(ev), L0 + 0));
+    double dg = 0;
+    for (size_t i = 0; i < 3 * nl; i++) dg = fmax(dg, fabs(L[i] - L0[i]));
+    HFC_ASSERT_NEAR(dg, 0, 1e-12);
+    HFC_ASSERT_OK(hfc_makehuman_landmark_positions(c, NULL, L0)); /* back to rest */
+
+    /* mouth-open moves vertices, not keypoints. */
+    int mo = -1;
+    for (size_t b = 0; b < c->n_blendshapes; b++)
+      if (strcmp(c->blend_names[b], "mouth-open") == 0) mo = (int)b;
+    assert_true(mo >= 0);
+    beta[mo] = 1.0;
+    hfc_character_params q = {.beta = beta};
+    HFC_ASSERT_OK(hfc_character_eval_run(ev, &q, Y, L));
+    beta[mo] = 0.0;
+    double dv = 0, dk = 0;
+    for (size_t i = 0; i < 3 * nv; i++) dv = fmax(dv, fabs(Y[i] - c->mesh->positions[i]));
+    for (size_t i = 0; i < 3 * nl; i++) dk = fmax(dk, fabs(L[i] - L0[i]));
+    assert_true(dv > 0.005);
+    HFC_ASSERT_NEAR(dk, 0, 1e-12);
+    hfc_character_eval_free(ev);
+  }
+  free(Y), free(L), free(L0), free(theta), free(beta), free(moving);
+  hfc_character_free(c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_skel_parse),    cmocka_unit_test(test_skel_hostile),
@@ -575,6 +682,7 @@ int main(void) {
       cmocka_unit_test(test_options),       cmocka_unit_test(test_tiny_load),
       cmocka_unit_test(test_real_default),  cmocka_unit_test(test_real_parsed_joints),
       cmocka_unit_test(test_real_rigs),     cmocka_unit_test(test_real_clothing),
+      cmocka_unit_test(test_real_eval),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
