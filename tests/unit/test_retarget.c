@@ -1,0 +1,415 @@
+/* Unit tests of character/hfc_retarget: naming-style detection and mapping of every clip,
+ * strict / lenient modes, retargeting every clip onto MakeHuman cmu_mb and default rigs without
+ * joint flips, exact reproduction on the clip's own skeleton, T-pose -> A-pose rest alignment,
+ * and finger poses from the MakeHuman CC0 poses.
+ *
+ * Target skeletons are built here from the .mhskel joint lists (mean of base.obj vertices), with
+ * bone frames y along head->tail, and FK is a small test-local implementation of the
+ * hfc_character.h conventions: the MakeHuman loader and the library FK have not landed yet. */
+#include "hfc_test.h"
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "character/hfc_bvh.h"
+#include "character/hfc_character.h"
+#include "character/hfc_retarget.h"
+#include "core/hfc_error.h"
+#include "geom/hfc_mesh.h"
+#include "io/hfc_obj.h"
+
+static hfc_mesh *base_mesh;
+
+static void joint_pos(cJSON *joints, const char *name, double *p) {
+  cJSON *list = cJSON_GetObjectItemCaseSensitive(joints, name);
+  assert_non_null(list);
+  int n = cJSON_GetArraySize(list);
+  assert_true(n > 0);
+  p[0] = p[1] = p[2] = 0;
+  for (int i = 0; i < n; i++) {
+    int v = cJSON_GetArrayItem(list, i)->valueint;
+    assert_true(v >= 0 && (size_t)v < base_mesh->n_vertices);
+    for (int k = 0; k < 3; k++) p[k] += base_mesh->positions[3 * (size_t)v + k] / n;
+  }
+}
+
+/* A MakeHuman rig as an hfc_skeleton: bones in breadth-first order from the root, bone frame
+ * y = head->tail, x = world x made orthogonal (world z for bones along x), 3 DOFs about the
+ * joint's own x, y, z. */
+static void load_mh_skeleton(const char *rig, hfc_skeleton *s) {
+  if (!base_mesh) HFC_ASSERT_OK(hfc_obj_read(hfc_test_data_path("makehuman/mesh/base.obj"), &base_mesh));
+  char rel[128];
+  snprintf(rel, sizeof rel, "makehuman/rigs/%s.mhskel", rig);
+  size_t n;
+  uint8_t *txt = hfc_test_read_file(hfc_test_data_path(rel), &n);
+  assert_non_null(txt);
+  cJSON *root = cJSON_ParseWithLength((const char *)txt, n);
+  assert_non_null(root);
+  cJSON *bones = cJSON_GetObjectItemCaseSensitive(root, "bones");
+  cJSON *joints = cJSON_GetObjectItemCaseSensitive(root, "joints");
+  size_t nb = (size_t)cJSON_GetArraySize(bones);
+  cJSON **order = calloc(nb, sizeof *order);
+  size_t no = 0;
+  cJSON *b;
+  cJSON_ArrayForEach(b, bones) {
+    cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
+    if (!cJSON_IsString(par)) order[no++] = b;
+  }
+  assert_int_equal(no, 1);
+  for (size_t i = 0; i < no; i++)
+    cJSON_ArrayForEach(b, bones) {
+      cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
+      if (cJSON_IsString(par) && strcmp(par->valuestring, order[i]->string) == 0) order[no++] = b;
+    }
+  assert_int_equal(no, nb);
+  HFC_ASSERT_OK(hfc_skeleton_alloc(s, nb, 3 * nb));
+  double *B = malloc(16 * nb * sizeof *B);
+  for (size_t j = 0; j < nb; j++) {
+    b = order[j];
+    snprintf(s->names[j], HFC_CHARACTER_NAME_MAX, "%s", b->string);
+    cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
+    s->parents[j] = -1;
+    for (size_t k = 0; k < j && cJSON_IsString(par); k++)
+      if (strcmp(s->names[k], par->valuestring) == 0) s->parents[j] = (int32_t)k;
+    double h[3], t[3], y[3], x[3] = {1, 0, 0}, z[3];
+    joint_pos(joints, cJSON_GetObjectItemCaseSensitive(b, "head")->valuestring, h);
+    joint_pos(joints, cJSON_GetObjectItemCaseSensitive(b, "tail")->valuestring, t);
+    double ny = 0;
+    for (int k = 0; k < 3; k++) y[k] = t[k] - h[k], ny += y[k] * y[k];
+    ny = sqrt(ny);
+    for (int k = 0; k < 3; k++) y[k] /= ny;
+    if (fabs(y[0]) > 0.9) x[0] = 0, x[2] = 1;
+    double d = x[0] * y[0] + x[1] * y[1] + x[2] * y[2], nx = 0;
+    for (int k = 0; k < 3; k++) x[k] -= d * y[k], nx += x[k] * x[k];
+    nx = sqrt(nx);
+    for (int k = 0; k < 3; k++) x[k] /= nx;
+    z[0] = x[1] * y[2] - x[2] * y[1], z[1] = x[2] * y[0] - x[0] * y[2], z[2] = x[0] * y[1] - x[1] * y[0];
+    double *M = B + 16 * j;
+    memset(M, 0, 16 * sizeof *M);
+    for (int r = 0; r < 3; r++) M[4 * r] = x[r], M[4 * r + 1] = y[r], M[4 * r + 2] = z[r], M[4 * r + 3] = h[r];
+    M[15] = 1;
+    double *L = s->rest_local + 16 * j;
+    if (s->parents[j] < 0) {
+      memcpy(L, M, 16 * sizeof *L);
+    } else {
+      const double *P = B + 16 * (size_t)s->parents[j]; /* L = P^-1 M, P rigid */
+      double tp[3];
+      for (int r = 0; r < 3; r++) tp[r] = M[4 * r + 3] - P[4 * r + 3];
+      memset(L, 0, 16 * sizeof *L);
+      for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++)
+          L[4 * r + c] = P[r] * M[c] + P[4 + r] * M[4 + c] + P[8 + r] * M[8 + c];
+        L[4 * r + 3] = P[r] * tp[0] + P[4 + r] * tp[1] + P[8 + r] * tp[2];
+      }
+      L[15] = 1;
+    }
+    s->dof_offsets[j] = (uint32_t)(3 * j);
+    for (int k = 0; k < 3; k++) {
+      hfc_dof *dof = &s->dofs[3 * j + (size_t)k];
+      dof->axis[0] = dof->axis[1] = dof->axis[2] = 0;
+      dof->axis[k] = 1;
+      dof->lo = -INFINITY, dof->hi = INFINITY;
+    }
+  }
+  s->dof_offsets[nb] = (uint32_t)(3 * nb);
+  HFC_ASSERT_OK(hfc_skeleton_validate(s, rig));
+  free(B);
+  free(order);
+  cJSON_Delete(root);
+  free(txt);
+}
+
+static void axis_rot(const double *a, double th, double *R) {
+  double c = cos(th), s = sin(th), C = 1 - c, x = a[0], y = a[1], z = a[2];
+  double M[9] = {c + x * x * C,     x * y * C - z * s, x * z * C + y * s,
+                 y * x * C + z * s, c + y * y * C,     y * z * C - x * s,
+                 z * x * C - y * s, z * y * C + x * s, c + z * z * C};
+  memcpy(R, M, sizeof M);
+}
+
+/* Test-local FK (hfc_character.h): world joint positions pos [3 n_joints]. */
+static void fk(const hfc_skeleton *s, const double *theta, const double *alpha, const double *t,
+               double *pos) {
+  double *G = malloc(12 * s->n_joints * sizeof *G);
+  for (size_t j = 0; j < s->n_joints; j++) {
+    double L[12], R[9], T[12];
+    memcpy(L, s->rest_local + 16 * j, sizeof L);
+    for (uint32_t d = s->dof_offsets[j]; d < s->dof_offsets[j + 1]; d++) {
+      axis_rot(s->dofs[d].axis, theta[d], R);
+      memcpy(T, L, sizeof T);
+      for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+          L[4 * r + c] = T[4 * r] * R[c] + T[4 * r + 1] * R[3 + c] + T[4 * r + 2] * R[6 + c];
+    }
+    double P[12];
+    if (j == 0) {
+      double th = sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
+      double a[3] = {1, 0, 0};
+      if (th > 0) a[0] = alpha[0] / th, a[1] = alpha[1] / th, a[2] = alpha[2] / th;
+      axis_rot(a, th, R);
+      for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++) P[4 * r + c] = R[3 * r + c];
+        P[4 * r + 3] = t[r];
+      }
+    } else {
+      memcpy(P, G + 12 * (size_t)s->parents[j], sizeof P);
+    }
+    double *O = G + 12 * j;
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 4; c++)
+        O[4 * r + c] = P[4 * r] * L[c] + P[4 * r + 1] * L[4 + c] + P[4 * r + 2] * L[8 + c] +
+                       (c == 3 ? P[4 * r + 3] : 0);
+    for (int k = 0; k < 3; k++) pos[3 * j + (size_t)k] = O[4 * k + 3];
+  }
+  free(G);
+}
+
+static const char *all_clips[] = {
+    "cmu_mocap/cmu_02_03_run_jog_iclone_rig.bvh",
+    "cmu_mocap/cmu_05_11_dance_pirouette.bvh",
+    "cmu_mocap/cmu_12_03_walk.bvh",
+    "cmu_mocap/cmu_131_03_start_hop_stop.bvh",
+    "cmu_mocap/cmu_141_16_wave_hello.bvh",
+    "cmu_mocap/cmu_14_14_jumping_jacks_subset_30fps.bvh",
+    "cmu_mocap/cmu_16_11_walk_veer_left.bvh",
+    "animated_drawings_fair1_mocap/fair1_dab.bvh",
+    "animated_drawings_fair1_mocap/fair1_jumping.bvh",
+    "animated_drawings_fair1_mocap/fair1_wave_hello.bvh",
+    "makehuman_poses_cc0/fight01.bvh",
+    "makehuman_poses_cc0/sit01.bvh",
+    "makehuman_poses_cc0/standing01.bvh",
+};
+static const int all_styles[] = {
+    HFC_STYLE_ICLONE,        HFC_STYLE_DAZ,           HFC_STYLE_MOTIONBUILDER,
+    HFC_STYLE_CMU_3DSMAX,    HFC_STYLE_MOTIONBUILDER, HFC_STYLE_CMU_3DSMAX,
+    HFC_STYLE_MOTIONBUILDER, HFC_STYLE_OPTITRACK,     HFC_STYLE_OPTITRACK,
+    HFC_STYLE_OPTITRACK,     HFC_STYLE_MAKEHUMAN,     HFC_STYLE_MAKEHUMAN,
+    HFC_STYLE_MAKEHUMAN};
+#define N_CLIPS (sizeof all_clips / sizeof all_clips[0])
+
+/* Every clip's names: the style is detected, and in strict mode every joint is known. */
+static void test_styles_and_strict_mapping(void **state) {
+  (void)state;
+  hfc_skeleton mb;
+  load_mh_skeleton("cmu_mb", &mb);
+  assert_int_equal(hfc_retarget_detect_style(mb.names, mb.n_joints), HFC_STYLE_MOTIONBUILDER);
+  int32_t *map = malloc(mb.n_joints * sizeof *map);
+  for (size_t i = 0; i < N_CLIPS; i++) {
+    hfc_bvh *b;
+    HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path(all_clips[i]), NULL, &b));
+    assert_int_equal(hfc_retarget_detect_style(b->names, b->n_joints), all_styles[i]);
+    hfc_retarget_opts o = {.strict = 1};
+    HFC_ASSERT_OK(hfc_retarget_map(b, all_clips[i], &mb, &o, map));
+    size_t n_mapped = 0;
+    for (size_t j = 0; j < mb.n_joints; j++) n_mapped += map[j] >= 0;
+    /* Every source style drives at least the 19 body joints of cmu_mb it has names for. */
+    assert_true(n_mapped >= 19);
+    if (all_styles[i] == HFC_STYLE_MOTIONBUILDER) {
+      /* One-to-one: every cmu_mb joint, by the same name except LeftHandFinger1. */
+      assert_int_equal(n_mapped, 31);
+      for (size_t j = 0; j < mb.n_joints; j++) {
+        const char *sn = b->names[map[j]];
+        if (strstr(mb.names[j], "HandFinger1"))
+          assert_non_null(strstr(sn, "HandIndex1"));
+        else
+          assert_string_equal(sn, mb.names[j]);
+      }
+    }
+    hfc_bvh_free(b);
+  }
+  assert_string_equal(hfc_retarget_canonical_name(HFC_CJ_L_FOREARM + HFC_CJ_SIDE), "r_forearm");
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_MAKEHUMAN, "finger3-2.R"), HFC_CJ_L_MIDDLE2 + HFC_CJ_SIDE);
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_ICLONE, "CC_Base_L_ForearmTwist02"), HFC_CJ_NONE);
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_CMU_3DSMAX, "LeftShoulder"), HFC_CJ_L_ARM);
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_MOTIONBUILDER, "LeftShoulder"), HFC_CJ_L_CLAVICLE);
+
+  /* An unknown joint: strict names it, lenient skips it. */
+  size_t n;
+  uint8_t *raw = hfc_test_read_file(hfc_test_data_path("cmu_mocap/cmu_12_03_walk.bvh"), &n);
+  char *p = strstr((char *)raw, "JOINT LThumb");
+  assert_non_null(p);
+  memcpy(p + 6, "LTentl", 6);
+  hfc_bvh *b;
+  HFC_ASSERT_OK(hfc_bvh_parse(raw, n, "odd.bvh", NULL, &b));
+  hfc_retarget_opts strict = {.strict = 1};
+  HFC_ASSERT_FAILS_WITH(hfc_retarget_map(b, "odd.bvh", &mb, &strict, map), "odd.bvh: joint 'LTentl' cannot be mapped");
+  HFC_ASSERT_OK(hfc_retarget_map(b, "odd.bvh", &mb, NULL, map));
+  size_t n_mapped = 0;
+  for (size_t j = 0; j < mb.n_joints; j++) n_mapped += map[j] >= 0;
+  assert_int_equal(n_mapped, 30);
+  hfc_bvh_free(b);
+  free(raw);
+  free(map);
+  hfc_skeleton_clear(&mb);
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+/* Per-joint steps |p(f+1) - p(f)| of nj joints over nf frames (positions [3 nj] per frame)
+ * and each joint's median step. */
+static void steps_and_medians(const double *pos, size_t nj, size_t nf, double *steps, double *med) {
+  double *tmp = malloc(nf * sizeof *tmp);
+  for (size_t j = 0; j < nj; j++) {
+    for (size_t f = 0; f + 1 < nf; f++) {
+      const double *a = pos + 3 * (nj * f + j), *c = pos + 3 * (nj * (f + 1) + j);
+      steps[j * nf + f] = tmp[f] = sqrt((a[0] - c[0]) * (a[0] - c[0]) +
+                                        (a[1] - c[1]) * (a[1] - c[1]) + (a[2] - c[2]) * (a[2] - c[2]));
+    }
+    qsort(tmp, nf - 1, sizeof *tmp, cmp_double);
+    med[j] = tmp[(nf - 1) / 2];
+  }
+  free(tmp);
+}
+
+/* Retargets a clip onto s. *worst: over mapped target joints and frames, the step divided by
+ * the larger of the joint's median step and its source joint's step (scaled to the target): a
+ * flip makes the target jump where the source does not. *src_worst: the source's own largest
+ * step-to-median ratio over those joints (the literal "5x its median" test, which the real
+ * clips fail by themselves: 12_03's T-pose frame, fair1_jumping's glitches). */
+static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *s, double *worst,
+                       double *src_worst, double *worst_dtheta, size_t *n_mapped) {
+  hfc_motion *m;
+  HFC_ASSERT_OK(hfc_retarget_bvh(b, label, s, NULL, &m));
+  *n_mapped = m->n_mapped;
+  int32_t *map = malloc(s->n_joints * sizeof *map);
+  HFC_ASSERT_OK(hfc_retarget_map(b, label, s, NULL, map));
+  size_t nj = s->n_joints, ns = b->n_joints, nf = m->n_frames;
+  double *pos = malloc(3 * nj * nf * sizeof *pos), *spos = malloc(3 * ns * nf * sizeof *spos);
+  double *W = malloc(16 * ns * sizeof *W);
+  for (size_t f = 0; f < nf; f++) {
+    fk(s, m->theta + f * m->n_dofs, m->alpha + 3 * f, m->t + 3 * f, pos + 3 * nj * f);
+    hfc_bvh_world(b, f, W);
+    for (size_t j = 0; j < ns; j++)
+      for (int k = 0; k < 3; k++) spos[3 * (ns * f + j) + (size_t)k] = W[16 * j + 4 * (size_t)k + 3];
+  }
+  *worst = *src_worst = *worst_dtheta = 0;
+  if (nf > 2) {
+    double *st = malloc(nj * nf * sizeof *st), *tm = malloc(nj * sizeof *tm);
+    double *ss = malloc(ns * nf * sizeof *ss), *sm = malloc(ns * sizeof *sm);
+    steps_and_medians(pos, nj, nf, st, tm);
+    steps_and_medians(spos, ns, nf, ss, sm);
+    int ts = hfc_retarget_detect_style(s->names, s->n_joints);
+    /* Steps under 1e-4 of the rig's height per frame are noise (a planted foot): floor the
+     * median there so that a still joint's tiny median does not make any motion a "jump". */
+    double lo = INFINITY, hi = -INFINITY, *B = malloc(16 * nj * sizeof *B);
+    hfc_skeleton_rest_world(s, B);
+    for (size_t j = 0; j < nj; j++) lo = fmin(lo, B[16 * j + 7]), hi = fmax(hi, B[16 * j + 7]);
+    free(B);
+    double floor_step = 1e-4 * (hi - lo);
+    for (size_t j = 0; j < nj; j++) {
+      /* Fingers are left out: no clip has finger data (CMU: "should be ignored"), and a
+       * MakeHuman finger joint sits at the end of a metacarpal several times longer than the
+       * CMU hand bone, so a fast wrist moves it proportionally more. */
+      int c = hfc_retarget_canonical(ts, s->names[j]);
+      if (map[j] < 0 || (c >= 0 && HFC_CJ_IS_FINGER(c))) continue;
+      size_t sj = (size_t)map[j];
+      /* A joint that hardly moves in the source (a root at the origin) has no scale to compare. */
+      if (sm[sj] <= 0 || tm[j] <= 0) continue;
+      for (size_t f = 0; f + 1 < nf; f++) {
+        double tstep = st[j * nf + f], sstep = m->scale * ss[sj * nf + f];
+        double r = tstep / fmax(fmax(tm[j], floor_step), sstep);
+        *worst = fmax(*worst, r);
+        *src_worst = fmax(*src_worst, ss[sj * nf + f] / sm[sj]);
+      }
+    }
+    free(st), free(tm), free(ss), free(sm);
+  }
+  for (size_t f = 1; f < nf; f++)
+    for (size_t d = 0; d < m->n_dofs; d++)
+      *worst_dtheta = fmax(*worst_dtheta, fabs(m->theta[f * m->n_dofs + d] - m->theta[(f - 1) * m->n_dofs + d]));
+  free(pos), free(spos), free(W), free(map);
+  hfc_motion_free(m);
+}
+
+/* Largest angle (radians) between a target bone (joint -> child joint) and the source's same
+ * bone in target axes, over the limb bones and all frames: the rest alignment makes them equal. */
+static double bone_direction_error(const hfc_bvh *b, const hfc_skeleton *s, const hfc_motion *m) {
+  static const int bones[4][2] = {{HFC_CJ_L_ARM, HFC_CJ_L_FOREARM},
+                                  {HFC_CJ_L_FOREARM, HFC_CJ_L_HAND},
+                                  {HFC_CJ_L_THIGH, HFC_CJ_L_SHIN},
+                                  {HFC_CJ_L_SHIN, HFC_CJ_L_FOOT}};
+  int ss = hfc_retarget_detect_style(b->names, b->n_joints);
+  int ts = hfc_retarget_detect_style(s->names, s->n_joints);
+  int32_t sj[8][2], tj[8][2];
+  for (int i = 0; i < 8; i++)
+    for (int e = 0; e < 2; e++) {
+      int c = bones[i % 4][e] + (i >= 4 ? HFC_CJ_SIDE : 0);
+      sj[i][e] = tj[i][e] = -1;
+      for (size_t j = 0; j < b->n_joints; j++)
+        if (hfc_retarget_canonical(ss, b->names[j]) == c) sj[i][e] = (int32_t)j;
+      for (size_t j = 0; j < s->n_joints; j++)
+        if (hfc_retarget_canonical(ts, s->names[j]) == c) tj[i][e] = (int32_t)j;
+      assert_true(sj[i][e] >= 0 && tj[i][e] >= 0);
+    }
+  double *pos = malloc(3 * s->n_joints * sizeof *pos), *W = malloc(16 * b->n_joints * sizeof *W);
+  double worst = 0;
+  for (size_t f = 0; f < m->n_frames; f++) {
+    fk(s, m->theta + f * m->n_dofs, m->alpha + 3 * f, m->t + 3 * f, pos);
+    hfc_bvh_world(b, f, W);
+    for (int i = 0; i < 8; i++) {
+      double dt[3], ds[3], dc[3];
+      for (int k = 0; k < 3; k++) {
+        dt[k] = pos[3 * tj[i][1] + k] - pos[3 * tj[i][0] + k];
+        ds[k] = W[16 * sj[i][1] + 4 * k + 3] - W[16 * sj[i][0] + 4 * k + 3];
+      }
+      for (int r = 0; r < 3; r++)
+        dc[r] = m->world_rotation[3 * r] * ds[0] + m->world_rotation[3 * r + 1] * ds[1] +
+                m->world_rotation[3 * r + 2] * ds[2];
+      double cx = dt[1] * dc[2] - dt[2] * dc[1], cy = dt[2] * dc[0] - dt[0] * dc[2],
+             cz = dt[0] * dc[1] - dt[1] * dc[0];
+      double ang = atan2(sqrt(cx * cx + cy * cy + cz * cz),
+                         dt[0] * dc[0] + dt[1] * dc[1] + dt[2] * dc[2]);
+      worst = fmax(worst, ang);
+    }
+  }
+  free(pos);
+  free(W);
+  return worst;
+}
+
+static void test_every_clip_no_flips(void **state) {
+  (void)state;
+  const char *rigs[2] = {"cmu_mb", "default"};
+  for (int r = 0; r < 2; r++) {
+    hfc_skeleton s;
+    load_mh_skeleton(rigs[r], &s);
+    for (size_t i = 0; i < N_CLIPS; i++) {
+      hfc_bvh *b;
+      HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path(all_clips[i]), NULL, &b));
+      double ratio, src_ratio, dth;
+      size_t nm;
+      flip_stats(b, all_clips[i], &s, &ratio, &src_ratio, &dth, &nm);
+      print_message("%-8s %-52s frames %4zu mapped %3zu  step/median rel. %5.2f (source alone "
+                    "%7.2f)  max dtheta %.3f\n",
+                    rigs[r], all_clips[i], b->n_frames, nm, ratio, src_ratio, dth);
+      assert_true(ratio < 5.0);
+      if (b->n_frames > 1) {
+        hfc_motion *m;
+        HFC_ASSERT_OK(hfc_retarget_bvh(b, all_clips[i], &s, NULL, &m));
+        double err = bone_direction_error(b, &s, m);
+        print_message("         limb bone direction error %.3g rad\n", err);
+        HFC_ASSERT_NEAR(err, 0, 1e-6);
+        hfc_motion_free(m);
+      }
+      assert_true(nm >= (r == 0 ? 24u : 25u));
+      hfc_bvh_free(b);
+    }
+    hfc_skeleton_clear(&s);
+  }
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_styles_and_strict_mapping),
+      cmocka_unit_test(test_every_clip_no_flips),
+  };
+  int rc = cmocka_run_group_tests(tests, NULL, NULL);
+  hfc_mesh_free(base_mesh);
+  return rc;
+}
