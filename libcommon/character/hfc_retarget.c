@@ -854,16 +854,19 @@ static int retarget_frame(const plan *p, const double *W, const double *prev_the
       if (sj >= 0) m3_mult(D, Rl, Ra);
       else memcpy(Ra, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1}, sizeof Ra);
       rot_log(Ra, w);
+      /* The same rotation is also (th - 2 pi) about the same axis. Take it when it is nearer
+       * the previous frame's alpha, so that a turn through pi does not flip alpha's sign; but
+       * wrap back to the principal value before |alpha| nears 2 pi, where the Rodrigues vector
+       * is singular (a small rotation change swings it far): |alpha| stays below 3 pi / 2, and a
+       * spin (pirouette) wraps by 2 pi once per turn. */
       double th = sqrt(dot3(w, w));
       if (th > 1e-9) {
-        /* The same rotation is also (th - 2 pi) about the same axis: take the one nearer the
-         * previous frame so alpha has no 2 pi jumps. */
         double f = (th - 2 * M_PI) / th, w2[3] = {w[0] * f, w[1] * f, w[2] * f};
         double e1 = 0, e2 = 0;
         for (int k = 0; k < 3; k++)
           e1 += (w[k] - prev_alpha[k]) * (w[k] - prev_alpha[k]),
               e2 += (w2[k] - prev_alpha[k]) * (w2[k] - prev_alpha[k]);
-        if (e2 < e1) memcpy(w, w2, sizeof w);
+        if (e2 < e1 && th > M_PI / 2) memcpy(w, w2, sizeof w); /* |w2| = 2 pi - th */
       }
       memcpy(alpha, w, sizeof w);
       rot_exp(alpha, Ra);
