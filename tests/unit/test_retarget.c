@@ -418,10 +418,189 @@ static void test_every_clip_no_flips(void **state) {
   }
 }
 
+
+/* A clip retargeted onto its own skeleton (hfc_bvh_to_skeleton, names matched directly,
+ * translation from the zero pose) reproduces its world joint positions. */
+static void test_own_skeleton_reproduces(void **state) {
+  (void)state;
+  for (size_t i = 0; i < N_CLIPS; i++) {
+    hfc_bvh *b;
+    HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path(all_clips[i]), NULL, &b));
+    /* Non-root position channels have no DOF in a skeleton: leave out clips that use them. */
+    int moved = 0;
+    for (size_t f = 0; f < b->n_frames; f++)
+      for (size_t j = 1; j < b->n_joints; j++)
+        for (int c = 0; c < b->n_channels[j]; c++)
+          if (b->channels[j][c] <= HFC_BVH_ZPOS &&
+              b->values[f * b->n_values + b->channel_offsets[j] + (size_t)c] != 0)
+            moved = 1;
+    if (moved) {
+      print_message("%-52s skipped: non-root joints have position channels\n", all_clips[i]);
+      hfc_bvh_free(b);
+      continue;
+    }
+    hfc_skeleton s;
+    HFC_ASSERT_OK(hfc_bvh_to_skeleton(b, &s));
+    hfc_retarget_opts o = {.source_style = HFC_STYLE_SAME_NAMES, .strict = 1, .origin_zero_pose = 1};
+    hfc_motion *m;
+    HFC_ASSERT_OK(hfc_retarget_bvh(b, all_clips[i], &s, &o, &m));
+    assert_int_equal(m->n_mapped, b->n_joints);
+    HFC_ASSERT_NEAR(m->scale, 1, 0);
+    double *pos = malloc(3 * s.n_joints * sizeof *pos), *W = malloc(16 * b->n_joints * sizeof *W);
+    double err = 0, size = 0;
+    for (size_t f = 0; f < b->n_frames; f++) {
+      fk(&s, m->theta + f * m->n_dofs, m->alpha + 3 * f, m->t + 3 * f, pos);
+      hfc_bvh_world(b, f, W);
+      for (size_t j = 0; j < s.n_joints; j++)
+        for (int k = 0; k < 3; k++) {
+          err = fmax(err, fabs(pos[3 * j + (size_t)k] - W[16 * j + 4 * (size_t)k + 3]));
+          size = fmax(size, fabs(W[16 * j + 4 * (size_t)k + 3]));
+        }
+    }
+    print_message("%-52s max joint position error %.3g (coordinates up to %.4g)\n", all_clips[i], err, size);
+    HFC_ASSERT_NEAR(err, 0, 1e-6);
+    free(pos);
+    free(W);
+    hfc_motion_free(m);
+    hfc_skeleton_clear(&s);
+    hfc_bvh_free(b);
+  }
+}
+
+/* Elevation (degrees above the horizontal plane of the target, +y up) of the bone from joint a
+ * to joint b at a frame of m. */
+static double bone_elevation(const hfc_skeleton *s, const hfc_motion *m, size_t f, const char *a,
+                             const char *b) {
+  double *pos = malloc(3 * s->n_joints * sizeof *pos);
+  fk(s, m->theta + f * m->n_dofs, m->alpha + 3 * f, m->t + 3 * f, pos);
+  int32_t ia = hfc_skeleton_find(s, a), ib = hfc_skeleton_find(s, b);
+  assert_true(ia >= 0 && ib >= 0);
+  double d[3];
+  for (int k = 0; k < 3; k++) d[k] = pos[3 * ib + k] - pos[3 * ia + k];
+  free(pos);
+  return asin(d[1] / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])) * 180 / M_PI;
+}
+
+/* 12_03's frame 0 is a T-pose; MakeHuman's rest is an A-pose (upper arms about 50 degrees down).
+ * With rest alignment the retargeted frame 0 is a T-pose (arm elevation = the source's, -8 deg
+ * per the README); without it the arm keeps its A-pose angle plus the source's change. */
+static void test_tpose_onto_apose(void **state) {
+  (void)state;
+  hfc_skeleton s;
+  load_mh_skeleton("default", &s);
+  hfc_bvh *b;
+  HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path("cmu_mocap/cmu_12_03_walk.bvh"), NULL, &b));
+  hfc_motion *m, *raw;
+  HFC_ASSERT_OK(hfc_retarget_bvh(b, "walk", &s, NULL, &m));
+  hfc_retarget_opts o = {.no_rest_alignment = 1};
+  HFC_ASSERT_OK(hfc_retarget_bvh(b, "walk", &s, &o, &raw));
+  double rest[3] = {0, 0, 0}, *zero = calloc(s.n_dofs, sizeof *zero);
+  hfc_motion rm = {.n_frames = 1, .n_dofs = s.n_dofs, .theta = zero, .alpha = rest, .t = rest};
+  double e_rest = bone_elevation(&s, &rm, 0, "upperarm01.L", "lowerarm01.L");
+  double e_al = bone_elevation(&s, m, 0, "upperarm01.L", "lowerarm01.L");
+  double e_al_r = bone_elevation(&s, m, 0, "upperarm01.R", "lowerarm01.R");
+  double e_raw = bone_elevation(&s, raw, 0, "upperarm01.L", "lowerarm01.L");
+  /* The source's own left arm at frame 0. */
+  double *W = malloc(16 * b->n_joints * sizeof *W);
+  hfc_bvh_world(b, 0, W);
+  int32_t sa = hfc_bvh_find(b, "LeftArm"), sf = hfc_bvh_find(b, "LeftForeArm");
+  double d[3];
+  for (int k = 0; k < 3; k++) d[k] = W[16 * sf + 4 * k + 3] - W[16 * sa + 4 * k + 3];
+  double dy = 0; /* in target axes */
+  for (int k = 0; k < 3; k++) dy += m->world_rotation[3 + k] * d[k];
+  double e_src = asin(dy / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])) * 180 / M_PI;
+  print_message("upper arm elevation: MakeHuman rest %.1f, source frame 0 %.1f, retargeted %.1f "
+                "(right %.1f), without rest alignment %.1f degrees\n",
+                e_rest, e_src, e_al, e_al_r, e_raw);
+  HFC_ASSERT_NEAR(e_al, e_src, 1e-6);
+  HFC_ASSERT_NEAR(e_al_r, e_src, 2.0);
+  assert_true(e_rest < -30);
+  assert_true(e_raw < -30);
+  free(W);
+  free(zero);
+  hfc_motion_free(m);
+  hfc_motion_free(raw);
+  hfc_bvh_free(b);
+  hfc_skeleton_clear(&s);
+}
+
+/* Distance from the wrist to the middle finger's distal joint: a fist shortens it. */
+static double finger_reach(const hfc_skeleton *s, const double *theta, const double *alpha,
+                           const double *t, const char *side) {
+  double *pos = malloc(3 * s->n_joints * sizeof *pos);
+  fk(s, theta, alpha, t, pos);
+  char a[32], b[32];
+  snprintf(a, sizeof a, "wrist.%s", side);
+  snprintf(b, sizeof b, "finger3-3.%s", side);
+  int32_t ia = hfc_skeleton_find(s, a), ib = hfc_skeleton_find(s, b);
+  double d = 0;
+  for (int k = 0; k < 3; k++) d += (pos[3 * ib + k] - pos[3 * ia + k]) * (pos[3 * ib + k] - pos[3 * ia + k]);
+  free(pos);
+  return sqrt(d);
+}
+
+/* Finger poses from the MakeHuman CC0 poses onto a walking frame: fight01's clenched right
+ * fist closes the hand, weight 0.5 is half way in angle, only finger DOFs change. */
+static void test_hand_pose(void **state) {
+  (void)state;
+  hfc_skeleton s;
+  load_mh_skeleton("default", &s);
+  hfc_bvh *walk, *fight;
+  HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path("cmu_mocap/cmu_16_11_walk_veer_left.bvh"), NULL, &walk));
+  HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path("makehuman_poses_cc0/fight01.bvh"), NULL, &fight));
+  hfc_motion *m;
+  HFC_ASSERT_OK(hfc_retarget_bvh(walk, "walk", &s, NULL, &m));
+  size_t f = 200, nd = s.n_dofs;
+  const double *th0 = m->theta + f * nd, *al = m->alpha + 3 * f, *t = m->t + 3 * f;
+  double *full = malloc(nd * sizeof *full), *half = malloc(nd * sizeof *half);
+  double *left = malloc(nd * sizeof *left);
+  memcpy(full, th0, nd * sizeof *full);
+  memcpy(half, th0, nd * sizeof *half);
+  memcpy(left, th0, nd * sizeof *left);
+  HFC_ASSERT_OK(hfc_retarget_apply_hand_pose(fight, 0, "fight01.bvh", &s, NULL, 1.0, 3, full));
+  HFC_ASSERT_OK(hfc_retarget_apply_hand_pose(fight, 0, "fight01.bvh", &s, NULL, 0.5, 3, half));
+  HFC_ASSERT_OK(hfc_retarget_apply_hand_pose(fight, 0, "fight01.bvh", &s, NULL, 1.0, 1, left));
+  size_t n_changed = 0;
+  for (size_t j = 0; j < s.n_joints; j++) {
+    int c = hfc_retarget_canonical(HFC_STYLE_MAKEHUMAN, s.names[j]);
+    int finger = c >= 0 && HFC_CJ_IS_FINGER(c), is_left = strstr(s.names[j], ".L") != NULL;
+    for (uint32_t d = s.dof_offsets[j]; d < s.dof_offsets[j + 1]; d++) {
+      if (!finger) {
+        HFC_ASSERT_NEAR(full[d], th0[d], 0);
+        continue;
+      }
+      n_changed += fabs(full[d] - th0[d]) > 1e-3;
+      HFC_ASSERT_NEAR(half[d], 0.5 * (th0[d] + full[d]), 1e-12);
+      HFC_ASSERT_NEAR(left[d], is_left ? full[d] : th0[d], 1e-12);
+    }
+  }
+  double r0 = finger_reach(&s, th0, al, t, "L"), r1 = finger_reach(&s, full, al, t, "L");
+  double q0 = finger_reach(&s, th0, al, t, "R"), q1 = finger_reach(&s, full, al, t, "R");
+  double qh = finger_reach(&s, half, al, t, "R");
+  /* fight01 clenches only the right hand; its left fingers are at rest. */
+  print_message("fight01: %zu finger DOFs changed; wrist-to-middle-distal right %.3f -> %.3f "
+                "(half weight %.3f), left %.3f -> %.3f (dm)\n",
+                n_changed, q0, q1, qh, r0, r1);
+  assert_true(n_changed >= 20);
+  assert_true(q1 < 0.7 * q0);
+  assert_true(qh < q0 && qh > q1);
+  HFC_ASSERT_NEAR(r1, r0, 0.05 * r0);
+  HFC_ASSERT_FAILS_WITH(hfc_retarget_apply_hand_pose(fight, 0, "fight01.bvh", &s, NULL, 1.5, 3, full),
+                        "fight01.bvh: hand pose weight");
+  free(full), free(half), free(left);
+  hfc_motion_free(m);
+  hfc_bvh_free(walk);
+  hfc_bvh_free(fight);
+  hfc_skeleton_clear(&s);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_styles_and_strict_mapping),
       cmocka_unit_test(test_every_clip_no_flips),
+      cmocka_unit_test(test_own_skeleton_reproduces),
+      cmocka_unit_test(test_tpose_onto_apose),
+      cmocka_unit_test(test_hand_pose),
   };
   int rc = cmocka_run_group_tests(tests, NULL, NULL);
   hfc_mesh_free(base_mesh);
