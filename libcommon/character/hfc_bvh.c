@@ -44,8 +44,8 @@ static int expect_number(scan *s, const char *what, double *v) {
   char show[48];
   next_token(s, &tok, &len);
   if (len == 0)
-    return hfc_error_set(HFC_EFORMAT, "%s:%ld: file ends where %s was expected", s->label,
-                         s->line, what);
+    return hfc_error_set(HFC_EFORMAT, "%s:%ld: file ends where %s was expected", s->label, s->line,
+                         what);
   if (hfc__parse_double(tok, len, v) < 0)
     return hfc_error_set(HFC_EFORMAT, "%s:%ld: '%s' is not a number (%s)", s->label, s->line,
                          hfc__show_token(tok, len, show), what);
@@ -95,9 +95,9 @@ static int grow_joints(hfc_bvh *b, size_t *cap) {
   if (b->n_joints < *cap) return HFC_OK;
   size_t nc = *cap ? *cap * 2 : 32;
   void *p;
-#define GROW(field, per)                                             \
-  p = hfc_realloc_array(b->field, nc * (per), sizeof *b->field);     \
-  if (!p) return HFC_ENOMEM;                                         \
+#define GROW(field, per)                                         \
+  p = hfc_realloc_array(b->field, nc * (per), sizeof *b->field); \
+  if (!p) return HFC_ENOMEM;                                     \
   b->field = p;
   GROW(names, 1)
   GROW(parents, 1)
@@ -143,7 +143,8 @@ static int parse_hierarchy(scan *s, hfc_bvh *b, double scale) {
   for (;;) {
     /* At this point the keyword ROOT / JOINT has been consumed (first: ROOT). */
     next_token(s, &tok, &len);
-    if (len == 0) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name missing", s->label, s->line);
+    if (len == 0)
+      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name missing", s->label, s->line);
     if (len >= HFC_CHARACTER_NAME_MAX)
       HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name '%s' longer than %d bytes", s->label,
                     s->line, hfc__show_token(tok, len, show), HFC_CHARACTER_NAME_MAX - 1);
@@ -159,8 +160,8 @@ static int parse_hierarchy(scan *s, hfc_bvh *b, double scale) {
     b->names[j][len] = '\0';
     for (size_t k = 0; k < j; k++)
       if (strcmp(b->names[k], b->names[j]) == 0)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name '%s' used twice", s->label,
-                      s->line, b->names[j]);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name '%s' used twice", s->label, s->line,
+                      b->names[j]);
     b->parents[j] = first ? -1 : stack[depth - 1];
     first = 0;
     b->n_channels[j] = 0;
@@ -186,16 +187,16 @@ static int parse_hierarchy(scan *s, hfc_bvh *b, double scale) {
                         s->label, s->line, b->names[cj]);
         HFC_CHECK_GOTO(rc, expect_number(s, "a channel count", &nd), out);
         if (nd != floor(nd) || nd < 1 || nd > 6)
-          HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: channel count %g (1 to 6 allowed)",
-                        s->label, s->line, nd);
+          HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: channel count %g (1 to 6 allowed)", s->label,
+                        s->line, nd);
         int nch = (int)nd;
         for (int c = 0; c < nch; c++) {
           next_token(s, &tok, &len);
           int kind = channel_kind(tok, len);
           if (kind < 0)
             HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: unknown channel '%s' in joint '%s'",
-                          s->label, s->line, len ? hfc__show_token(tok, len, show) : "(end of file)",
-                          b->names[cj]);
+                          s->label, s->line,
+                          len ? hfc__show_token(tok, len, show) : "(end of file)", b->names[cj]);
           for (int e = 0; e < c; e++)
             if (b->channels[cj][e] == kind)
               HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: channel '%s' twice in joint '%s'",
@@ -250,8 +251,8 @@ static int parse_motion(scan *s, hfc_bvh *b, double scale) {
   HFC_FORWARD_IF_ERROR(expect_word(s, "Frames:"));
   HFC_FORWARD_IF_ERROR(expect_number(s, "the frame count", &nf));
   if (nf != floor(nf) || nf < 0 || nf > HFC_BVH_MAX_FRAMES)
-    return hfc_error_set(HFC_ERANGE, "%s:%ld: frame count %g (0 to %d allowed)", s->label,
-                         s->line, nf, HFC_BVH_MAX_FRAMES);
+    return hfc_error_set(HFC_ERANGE, "%s:%ld: frame count %g (0 to %d allowed)", s->label, s->line,
+                         nf, HFC_BVH_MAX_FRAMES);
   HFC_FORWARD_IF_ERROR(expect_word(s, "Frame"));
   HFC_FORWARD_IF_ERROR(expect_word(s, "Time:"));
   HFC_FORWARD_IF_ERROR(expect_number(s, "the frame time", &b->frame_time));
@@ -271,8 +272,7 @@ static int parse_motion(scan *s, hfc_bvh *b, double scale) {
     s->line--; /* the tokenizer already counted nothing past "Time: x"; this is that line */
     for (const char *q = la; q < lb; q++)
       if (!is_space(*q))
-        return hfc_error_set(HFC_EFORMAT, "%s:%ld: text after the frame time", s->label,
-                             s->line);
+        return hfc_error_set(HFC_EFORMAT, "%s:%ld: text after the frame time", s->label, s->line);
   }
   uint8_t *is_pos = NULL;
   HFC_NEW_ZEROED(is_pos, b->n_values ? b->n_values : 1);
@@ -293,11 +293,11 @@ static int parse_motion(scan *s, hfc_bvh *b, double scale) {
       while (q < lb && !is_space(*q)) q++;
       len = (size_t)(q - tok);
       if (f >= b->n_frames)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: more frame lines than 'Frames: %zu'",
-                      s->label, s->line, b->n_frames);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: more frame lines than 'Frames: %zu'", s->label,
+                      s->line, b->n_frames);
       if (k >= b->n_values)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: more than %zu values on frame %zu",
-                      s->label, s->line, b->n_values, f);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: more than %zu values on frame %zu", s->label,
+                      s->line, b->n_values, f);
       double v;
       if (hfc__parse_double(tok, len, &v) < 0)
         HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: '%s' is not a number (frame %zu value %zu)",
@@ -310,8 +310,8 @@ static int parse_motion(scan *s, hfc_bvh *b, double scale) {
     }
     if (k == 0) continue; /* blank line */
     if (k != b->n_values)
-      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: %zu values on frame %zu, expected %zu",
-                    s->label, s->line, k, f, b->n_values);
+      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: %zu values on frame %zu, expected %zu", s->label,
+                    s->line, k, f, b->n_values);
     f++;
   }
   if (f != b->n_frames)
@@ -374,9 +374,8 @@ static void mat3_mul(const double *A, const double *B, double *C) {
 }
 
 void hfc_bvh_local(const hfc_bvh *b, size_t frame, size_t j, double R[9], double p[3]) {
-  const double *v = frame == HFC_BVH_ZERO_POSE
-                        ? NULL
-                        : b->values + frame * b->n_values + b->channel_offsets[j];
+  const double *v =
+      frame == HFC_BVH_ZERO_POSE ? NULL : b->values + frame * b->n_values + b->channel_offsets[j];
   double M[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double t[3] = {b->offsets[3 * j], b->offsets[3 * j + 1], b->offsets[3 * j + 2]};
   for (int c = 0; v && c < b->n_channels[j]; c++) {

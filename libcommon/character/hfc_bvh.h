@@ -52,8 +52,8 @@ typedef struct hfc_bvh {
   uint32_t *channel_offsets; /* [n_joints + 1] first column of joint j in a frame's values */
 
   size_t n_end_sites;
-  int32_t *end_parents;  /* [n_end_sites] joint that owns the End Site */
-  double *end_offsets;   /* [3 * n_end_sites], scaled */
+  int32_t *end_parents; /* [n_end_sites] joint that owns the End Site */
+  double *end_offsets;  /* [3 * n_end_sites], scaled */
 
   size_t n_frames;
   size_t n_values;   /* values per frame == channel_offsets[n_joints] */

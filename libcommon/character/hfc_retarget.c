@@ -11,36 +11,25 @@
 
 /* ---------------------------------------------------------------- names */
 
-static const char *const canon_base[HFC_CJ_R_CLAVICLE] = {
-    "hips",     "spine",    "spine1",   "spine2",   "spine3",  "neck",    "neck1",   "head",
-    "clavicle", "arm",      "forearm",  "hand",     "hipjoint", "thigh",  "shin",    "foot",
-    "toe",      "middle1",  "middle2",  "middle3",  "index1",  "index2",  "index3",  "ring1",
-    "ring2",    "ring3",    "pinky1",   "pinky2",   "pinky3",  "thumb1",  "thumb2",  "thumb3"};
+static const char *const canon_names[HFC_CJ_COUNT] = {
+    "hips",      "spine",      "spine1",   "spine2",    "spine3",     "neck",       "neck1",
+    "head",      "l_clavicle", "l_arm",    "l_forearm", "l_hand",     "l_hipjoint", "l_thigh",
+    "l_shin",    "l_foot",     "l_toe",    "l_middle1", "l_middle2",  "l_middle3",  "l_index1",
+    "l_index2",  "l_index3",   "l_ring1",  "l_ring2",   "l_ring3",    "l_pinky1",   "l_pinky2",
+    "l_pinky3",  "l_thumb1",   "l_thumb2", "l_thumb3",  "r_clavicle", "r_arm",      "r_forearm",
+    "r_hand",    "r_hipjoint", "r_thigh",  "r_shin",    "r_foot",     "r_toe",      "r_middle1",
+    "r_middle2", "r_middle3",  "r_index1", "r_index2",  "r_index3",   "r_ring1",    "r_ring2",
+    "r_ring3",   "r_pinky1",   "r_pinky2", "r_pinky3",  "r_thumb1",   "r_thumb2",   "r_thumb3",
+};
 
 const char *hfc_retarget_canonical_name(int canon) {
-  static char buf[HFC_CJ_COUNT][24];
-  static int init;
-  if (canon < 0 || canon >= HFC_CJ_COUNT) return "";
-  if (canon < HFC_CJ_L_CLAVICLE) return canon_base[canon];
-  if (!init) {
-    /* Built once from constant data; benign if two threads race (same bytes written). */
-    for (int c = HFC_CJ_L_CLAVICLE; c < HFC_CJ_COUNT; c++) {
-      int left = c < HFC_CJ_R_CLAVICLE;
-      const char *b = canon_base[left ? c : c - HFC_CJ_SIDE];
-      size_t n = strlen(b);
-      buf[c][0] = left ? 'l' : 'r';
-      buf[c][1] = '_';
-      memcpy(buf[c] + 2, b, n + 1);
-    }
-    init = 1;
-  }
-  return buf[canon];
+  return canon >= 0 && canon < HFC_CJ_COUNT ? canon_names[canon] : "";
 }
 
 const char *hfc_retarget_style_name(int style) {
-  static const char *const n[HFC_STYLE_COUNT] = {
-      "auto",       "motionbuilder", "cmu_3dsmax",  "daz",       "iclone",
-      "optitrack",  "makehuman",     "game_engine", "same_names"};
+  static const char *const n[HFC_STYLE_COUNT] = {"auto",      "motionbuilder", "cmu_3dsmax",
+                                                 "daz",       "iclone",        "optitrack",
+                                                 "makehuman", "game_engine",   "same_names"};
   return style >= 0 && style < HFC_STYLE_COUNT ? n[style] : "";
 }
 
@@ -52,18 +41,27 @@ typedef struct name_rule {
 } name_rule;
 
 #define N HFC_CJ_NONE
-static const name_rule rules_mb[] = {
-    {"Hips", HFC_CJ_HIPS},           {"#HipJoint", HFC_CJ_L_HIPJOINT},
-    {"$UpLeg", HFC_CJ_L_THIGH},      {"$Leg", HFC_CJ_L_SHIN},
-    {"$Foot", HFC_CJ_L_FOOT},        {"$ToeBase", HFC_CJ_L_TOE},
-    {"LowerBack", HFC_CJ_SPINE},     {"Spine", HFC_CJ_SPINE2},
-    {"Spine1", HFC_CJ_SPINE3},       {"Neck", HFC_CJ_NECK},
-    {"Neck1", HFC_CJ_NECK1},         {"Head", HFC_CJ_HEAD},
-    {"$Shoulder", HFC_CJ_L_CLAVICLE}, {"$Arm", HFC_CJ_L_ARM},
-    {"$ForeArm", HFC_CJ_L_FOREARM},  {"$Hand", HFC_CJ_L_HAND},
-    {"$FingerBase", HFC_CJ_L_INDEX1}, {"$HandIndex1", HFC_CJ_L_INDEX2},
-    {"$HandFinger1", HFC_CJ_L_INDEX2}, {"#Thumb", HFC_CJ_L_THUMB1},
-    {NULL, 0}};
+static const name_rule rules_mb[] = {{"Hips", HFC_CJ_HIPS},
+                                     {"#HipJoint", HFC_CJ_L_HIPJOINT},
+                                     {"$UpLeg", HFC_CJ_L_THIGH},
+                                     {"$Leg", HFC_CJ_L_SHIN},
+                                     {"$Foot", HFC_CJ_L_FOOT},
+                                     {"$ToeBase", HFC_CJ_L_TOE},
+                                     {"LowerBack", HFC_CJ_SPINE},
+                                     {"Spine", HFC_CJ_SPINE2},
+                                     {"Spine1", HFC_CJ_SPINE3},
+                                     {"Neck", HFC_CJ_NECK},
+                                     {"Neck1", HFC_CJ_NECK1},
+                                     {"Head", HFC_CJ_HEAD},
+                                     {"$Shoulder", HFC_CJ_L_CLAVICLE},
+                                     {"$Arm", HFC_CJ_L_ARM},
+                                     {"$ForeArm", HFC_CJ_L_FOREARM},
+                                     {"$Hand", HFC_CJ_L_HAND},
+                                     {"$FingerBase", HFC_CJ_L_INDEX1},
+                                     {"$HandIndex1", HFC_CJ_L_INDEX2},
+                                     {"$HandFinger1", HFC_CJ_L_INDEX2},
+                                     {"#Thumb", HFC_CJ_L_THUMB1},
+                                     {NULL, 0}};
 static const name_rule rules_3dsmax[] = {
     {"Hips", HFC_CJ_HIPS},          {"#HipJoint", HFC_CJ_L_HIPJOINT},
     {"$Hip", HFC_CJ_L_THIGH},       {"$Knee", HFC_CJ_L_SHIN},
@@ -75,16 +73,32 @@ static const name_rule rules_3dsmax[] = {
     {"$Elbow", HFC_CJ_L_FOREARM},   {"$Wrist", HFC_CJ_L_HAND},
     {"~hand", HFC_CJ_L_INDEX1},     {"#Fingers", HFC_CJ_L_INDEX2},
     {"#Thumb", HFC_CJ_L_THUMB1},    {NULL, 0}};
-static const name_rule rules_daz[] = {
-    {"hip", HFC_CJ_HIPS},          {"abdomen", HFC_CJ_SPINE},     {"chest", HFC_CJ_SPINE3},
-    {"neck", HFC_CJ_NECK},         {"head", HFC_CJ_HEAD},         {"leftEye", N},
-    {"rightEye", N},               {"~Collar", HFC_CJ_L_CLAVICLE}, {"~Shldr", HFC_CJ_L_ARM},
-    {"~ForeArm", HFC_CJ_L_FOREARM}, {"~Hand", HFC_CJ_L_HAND},     {"~Thumb1", HFC_CJ_L_THUMB1},
-    {"~Thumb2", HFC_CJ_L_THUMB2},  {"~Index1", HFC_CJ_L_INDEX1},  {"~Index2", HFC_CJ_L_INDEX2},
-    {"~Mid1", HFC_CJ_L_MIDDLE1},   {"~Mid2", HFC_CJ_L_MIDDLE2},   {"~Ring1", HFC_CJ_L_RING1},
-    {"~Ring2", HFC_CJ_L_RING2},    {"~Pinky1", HFC_CJ_L_PINKY1},  {"~Pinky2", HFC_CJ_L_PINKY2},
-    {"~Buttock", HFC_CJ_L_HIPJOINT}, {"~Thigh", HFC_CJ_L_THIGH},  {"~Shin", HFC_CJ_L_SHIN},
-    {"~Foot", HFC_CJ_L_FOOT},      {NULL, 0}};
+static const name_rule rules_daz[] = {{"hip", HFC_CJ_HIPS},
+                                      {"abdomen", HFC_CJ_SPINE},
+                                      {"chest", HFC_CJ_SPINE3},
+                                      {"neck", HFC_CJ_NECK},
+                                      {"head", HFC_CJ_HEAD},
+                                      {"leftEye", N},
+                                      {"rightEye", N},
+                                      {"~Collar", HFC_CJ_L_CLAVICLE},
+                                      {"~Shldr", HFC_CJ_L_ARM},
+                                      {"~ForeArm", HFC_CJ_L_FOREARM},
+                                      {"~Hand", HFC_CJ_L_HAND},
+                                      {"~Thumb1", HFC_CJ_L_THUMB1},
+                                      {"~Thumb2", HFC_CJ_L_THUMB2},
+                                      {"~Index1", HFC_CJ_L_INDEX1},
+                                      {"~Index2", HFC_CJ_L_INDEX2},
+                                      {"~Mid1", HFC_CJ_L_MIDDLE1},
+                                      {"~Mid2", HFC_CJ_L_MIDDLE2},
+                                      {"~Ring1", HFC_CJ_L_RING1},
+                                      {"~Ring2", HFC_CJ_L_RING2},
+                                      {"~Pinky1", HFC_CJ_L_PINKY1},
+                                      {"~Pinky2", HFC_CJ_L_PINKY2},
+                                      {"~Buttock", HFC_CJ_L_HIPJOINT},
+                                      {"~Thigh", HFC_CJ_L_THIGH},
+                                      {"~Shin", HFC_CJ_L_SHIN},
+                                      {"~Foot", HFC_CJ_L_FOOT},
+                                      {NULL, 0}};
 static const name_rule rules_iclone[] = {
     {"RL_BoneRoot", N},
     {"CC_Base_Hip", HFC_CJ_HIPS},
@@ -130,114 +144,128 @@ static const name_rule rules_iclone[] = {
     {"CC_Base_Tongue*", N},
     {"CC_Base_Teeth*", N},
     {NULL, 0}};
-static const name_rule rules_optitrack[] = {
-    {"Hips", HFC_CJ_HIPS},          {"Spine", HFC_CJ_SPINE},
-    {"Spine1", HFC_CJ_SPINE1},      {"Spine2", HFC_CJ_SPINE2},
-    {"Spine3", HFC_CJ_SPINE3},      {"Neck", HFC_CJ_NECK},
-    {"Head", HFC_CJ_HEAD},          {"$Shoulder", HFC_CJ_L_CLAVICLE},
-    {"$Arm", HFC_CJ_L_ARM},         {"$ForeArm", HFC_CJ_L_FOREARM},
-    {"$Hand", HFC_CJ_L_HAND},       {"$HandEnd", N},
-    {"$HandThumb1", HFC_CJ_L_THUMB1}, {"$UpLeg", HFC_CJ_L_THIGH},
-    {"$Leg", HFC_CJ_L_SHIN},        {"$Foot", HFC_CJ_L_FOOT},
-    {"$ToeBase", HFC_CJ_L_TOE},     {NULL, 0}};
-static const name_rule rules_makehuman[] = {
-    {"root", HFC_CJ_HIPS},
-    {"spine05", N},
-    {"spine04", HFC_CJ_SPINE},
-    {"spine03", HFC_CJ_SPINE1},
-    {"spine02", HFC_CJ_SPINE2},
-    {"spine01", HFC_CJ_SPINE3},
-    {"neck01", HFC_CJ_NECK},
-    {"neck02", HFC_CJ_NECK1},
-    {"neck03", N},
-    {"head", HFC_CJ_HEAD},
-    {"clavicle.#", HFC_CJ_L_CLAVICLE},
-    {"shoulder01.#", N},
-    {"upperarm01.#", HFC_CJ_L_ARM},
-    {"upperarm02.#", N},
-    {"lowerarm01.#", HFC_CJ_L_FOREARM},
-    {"lowerarm02.#", N},
-    {"wrist.#", HFC_CJ_L_HAND},
-    {"finger1-1.#", HFC_CJ_L_THUMB1},
-    {"finger1-2.#", HFC_CJ_L_THUMB2},
-    {"finger1-3.#", HFC_CJ_L_THUMB3},
-    {"finger2-1.#", HFC_CJ_L_INDEX1},
-    {"finger2-2.#", HFC_CJ_L_INDEX2},
-    {"finger2-3.#", HFC_CJ_L_INDEX3},
-    {"finger3-1.#", HFC_CJ_L_MIDDLE1},
-    {"finger3-2.#", HFC_CJ_L_MIDDLE2},
-    {"finger3-3.#", HFC_CJ_L_MIDDLE3},
-    {"finger4-1.#", HFC_CJ_L_RING1},
-    {"finger4-2.#", HFC_CJ_L_RING2},
-    {"finger4-3.#", HFC_CJ_L_RING3},
-    {"finger5-1.#", HFC_CJ_L_PINKY1},
-    {"finger5-2.#", HFC_CJ_L_PINKY2},
-    {"finger5-3.#", HFC_CJ_L_PINKY3},
-    {"metacarpal*", N},
-    {"pelvis.#", HFC_CJ_L_HIPJOINT},
-    {"upperleg01.#", HFC_CJ_L_THIGH},
-    {"upperleg02.#", N},
-    {"lowerleg01.#", HFC_CJ_L_SHIN},
-    {"lowerleg02.#", N},
-    {"foot.#", HFC_CJ_L_FOOT},
-    {"toe1-1.#", HFC_CJ_L_TOE},
-    {"toe*", N},
-    {"breast.#", N},
-    {"eye.#", N},
-    {"jaw", N},
-    {"tongue*", N},
-    {"oris*", N},
-    {"levator*", N},
-    {"oculi*", N},
-    {"orbicularis*", N},
-    {"risorius*", N},
-    {"temporalis*", N},
-    {"special*", N},
-    {NULL, 0}};
-static const name_rule rules_game_engine[] = {
-    {"Root", N},
-    {"pelvis", HFC_CJ_HIPS},
-    {"spine_01", HFC_CJ_SPINE},
-    {"spine_02", HFC_CJ_SPINE1},
-    {"spine_03", HFC_CJ_SPINE3},
-    {"neck_01", HFC_CJ_NECK},
-    {"head", HFC_CJ_HEAD},
-    {"clavicle_~", HFC_CJ_L_CLAVICLE},
-    {"upperarm_~", HFC_CJ_L_ARM},
-    {"lowerarm_~", HFC_CJ_L_FOREARM},
-    {"hand_~", HFC_CJ_L_HAND},
-    {"thumb_01_~", HFC_CJ_L_THUMB1},
-    {"thumb_02_~", HFC_CJ_L_THUMB2},
-    {"thumb_03_~", HFC_CJ_L_THUMB3},
-    {"index_01_~", HFC_CJ_L_INDEX1},
-    {"index_02_~", HFC_CJ_L_INDEX2},
-    {"index_03_~", HFC_CJ_L_INDEX3},
-    {"middle_01_~", HFC_CJ_L_MIDDLE1},
-    {"middle_02_~", HFC_CJ_L_MIDDLE2},
-    {"middle_03_~", HFC_CJ_L_MIDDLE3},
-    {"ring_01_~", HFC_CJ_L_RING1},
-    {"ring_02_~", HFC_CJ_L_RING2},
-    {"ring_03_~", HFC_CJ_L_RING3},
-    {"pinky_01_~", HFC_CJ_L_PINKY1},
-    {"pinky_02_~", HFC_CJ_L_PINKY2},
-    {"pinky_03_~", HFC_CJ_L_PINKY3},
-    {"thigh_~", HFC_CJ_L_THIGH},
-    {"calf_~", HFC_CJ_L_SHIN},
-    {"foot_~", HFC_CJ_L_FOOT},
-    {"ball_~", HFC_CJ_L_TOE},
-    {NULL, 0}};
+static const name_rule rules_optitrack[] = {{"Hips", HFC_CJ_HIPS},
+                                            {"Spine", HFC_CJ_SPINE},
+                                            {"Spine1", HFC_CJ_SPINE1},
+                                            {"Spine2", HFC_CJ_SPINE2},
+                                            {"Spine3", HFC_CJ_SPINE3},
+                                            {"Neck", HFC_CJ_NECK},
+                                            {"Head", HFC_CJ_HEAD},
+                                            {"$Shoulder", HFC_CJ_L_CLAVICLE},
+                                            {"$Arm", HFC_CJ_L_ARM},
+                                            {"$ForeArm", HFC_CJ_L_FOREARM},
+                                            {"$Hand", HFC_CJ_L_HAND},
+                                            {"$HandEnd", N},
+                                            {"$HandThumb1", HFC_CJ_L_THUMB1},
+                                            {"$UpLeg", HFC_CJ_L_THIGH},
+                                            {"$Leg", HFC_CJ_L_SHIN},
+                                            {"$Foot", HFC_CJ_L_FOOT},
+                                            {"$ToeBase", HFC_CJ_L_TOE},
+                                            {NULL, 0}};
+static const name_rule rules_makehuman[] = {{"root", HFC_CJ_HIPS},
+                                            {"spine05", N},
+                                            {"spine04", HFC_CJ_SPINE},
+                                            {"spine03", HFC_CJ_SPINE1},
+                                            {"spine02", HFC_CJ_SPINE2},
+                                            {"spine01", HFC_CJ_SPINE3},
+                                            {"neck01", HFC_CJ_NECK},
+                                            {"neck02", HFC_CJ_NECK1},
+                                            {"neck03", N},
+                                            {"head", HFC_CJ_HEAD},
+                                            {"clavicle.#", HFC_CJ_L_CLAVICLE},
+                                            {"shoulder01.#", N},
+                                            {"upperarm01.#", HFC_CJ_L_ARM},
+                                            {"upperarm02.#", N},
+                                            {"lowerarm01.#", HFC_CJ_L_FOREARM},
+                                            {"lowerarm02.#", N},
+                                            {"wrist.#", HFC_CJ_L_HAND},
+                                            {"finger1-1.#", HFC_CJ_L_THUMB1},
+                                            {"finger1-2.#", HFC_CJ_L_THUMB2},
+                                            {"finger1-3.#", HFC_CJ_L_THUMB3},
+                                            {"finger2-1.#", HFC_CJ_L_INDEX1},
+                                            {"finger2-2.#", HFC_CJ_L_INDEX2},
+                                            {"finger2-3.#", HFC_CJ_L_INDEX3},
+                                            {"finger3-1.#", HFC_CJ_L_MIDDLE1},
+                                            {"finger3-2.#", HFC_CJ_L_MIDDLE2},
+                                            {"finger3-3.#", HFC_CJ_L_MIDDLE3},
+                                            {"finger4-1.#", HFC_CJ_L_RING1},
+                                            {"finger4-2.#", HFC_CJ_L_RING2},
+                                            {"finger4-3.#", HFC_CJ_L_RING3},
+                                            {"finger5-1.#", HFC_CJ_L_PINKY1},
+                                            {"finger5-2.#", HFC_CJ_L_PINKY2},
+                                            {"finger5-3.#", HFC_CJ_L_PINKY3},
+                                            {"metacarpal*", N},
+                                            {"pelvis.#", HFC_CJ_L_HIPJOINT},
+                                            {"upperleg01.#", HFC_CJ_L_THIGH},
+                                            {"upperleg02.#", N},
+                                            {"lowerleg01.#", HFC_CJ_L_SHIN},
+                                            {"lowerleg02.#", N},
+                                            {"foot.#", HFC_CJ_L_FOOT},
+                                            {"toe1-1.#", HFC_CJ_L_TOE},
+                                            {"toe*", N},
+                                            {"breast.#", N},
+                                            {"eye.#", N},
+                                            {"jaw", N},
+                                            {"tongue*", N},
+                                            {"oris*", N},
+                                            {"levator*", N},
+                                            {"oculi*", N},
+                                            {"orbicularis*", N},
+                                            {"risorius*", N},
+                                            {"temporalis*", N},
+                                            {"special*", N},
+                                            {NULL, 0}};
+static const name_rule rules_game_engine[] = {{"Root", N},
+                                              {"pelvis", HFC_CJ_HIPS},
+                                              {"spine_01", HFC_CJ_SPINE},
+                                              {"spine_02", HFC_CJ_SPINE1},
+                                              {"spine_03", HFC_CJ_SPINE3},
+                                              {"neck_01", HFC_CJ_NECK},
+                                              {"head", HFC_CJ_HEAD},
+                                              {"clavicle_~", HFC_CJ_L_CLAVICLE},
+                                              {"upperarm_~", HFC_CJ_L_ARM},
+                                              {"lowerarm_~", HFC_CJ_L_FOREARM},
+                                              {"hand_~", HFC_CJ_L_HAND},
+                                              {"thumb_01_~", HFC_CJ_L_THUMB1},
+                                              {"thumb_02_~", HFC_CJ_L_THUMB2},
+                                              {"thumb_03_~", HFC_CJ_L_THUMB3},
+                                              {"index_01_~", HFC_CJ_L_INDEX1},
+                                              {"index_02_~", HFC_CJ_L_INDEX2},
+                                              {"index_03_~", HFC_CJ_L_INDEX3},
+                                              {"middle_01_~", HFC_CJ_L_MIDDLE1},
+                                              {"middle_02_~", HFC_CJ_L_MIDDLE2},
+                                              {"middle_03_~", HFC_CJ_L_MIDDLE3},
+                                              {"ring_01_~", HFC_CJ_L_RING1},
+                                              {"ring_02_~", HFC_CJ_L_RING2},
+                                              {"ring_03_~", HFC_CJ_L_RING3},
+                                              {"pinky_01_~", HFC_CJ_L_PINKY1},
+                                              {"pinky_02_~", HFC_CJ_L_PINKY2},
+                                              {"pinky_03_~", HFC_CJ_L_PINKY3},
+                                              {"thigh_~", HFC_CJ_L_THIGH},
+                                              {"calf_~", HFC_CJ_L_SHIN},
+                                              {"foot_~", HFC_CJ_L_FOOT},
+                                              {"ball_~", HFC_CJ_L_TOE},
+                                              {NULL, 0}};
 #undef N
 
 static const name_rule *style_rules(int style) {
   switch (style) {
-    case HFC_STYLE_MOTIONBUILDER: return rules_mb;
-    case HFC_STYLE_CMU_3DSMAX: return rules_3dsmax;
-    case HFC_STYLE_DAZ: return rules_daz;
-    case HFC_STYLE_ICLONE: return rules_iclone;
-    case HFC_STYLE_OPTITRACK: return rules_optitrack;
-    case HFC_STYLE_MAKEHUMAN: return rules_makehuman;
-    case HFC_STYLE_GAME_ENGINE: return rules_game_engine;
-    default: return NULL;
+    case HFC_STYLE_MOTIONBUILDER:
+      return rules_mb;
+    case HFC_STYLE_CMU_3DSMAX:
+      return rules_3dsmax;
+    case HFC_STYLE_DAZ:
+      return rules_daz;
+    case HFC_STYLE_ICLONE:
+      return rules_iclone;
+    case HFC_STYLE_OPTITRACK:
+      return rules_optitrack;
+    case HFC_STYLE_MAKEHUMAN:
+      return rules_makehuman;
+    case HFC_STYLE_GAME_ENGINE:
+      return rules_game_engine;
+    default:
+      return NULL;
   }
 }
 
@@ -258,14 +286,20 @@ static int match(const char *pat, const char *name, int *side) {
     int s = 0;
     size_t adv = 0;
     if (*pat == '$') {
-      if (strncmp(name, "Left", 4) == 0) s = 1, adv = 4;
-      else if (strncmp(name, "Right", 5) == 0) s = 2, adv = 5;
-      else return 0;
+      if (strncmp(name, "Left", 4) == 0)
+        s = 1, adv = 4;
+      else if (strncmp(name, "Right", 5) == 0)
+        s = 2, adv = 5;
+      else
+        return 0;
     } else if (*pat == '#' || *pat == '~') {
       char l = *pat == '#' ? 'L' : 'l', r = *pat == '#' ? 'R' : 'r';
-      if (*name == l) s = 1, adv = 1;
-      else if (*name == r) s = 2, adv = 1;
-      else return 0;
+      if (*name == l)
+        s = 1, adv = 1;
+      else if (*name == r)
+        s = 2, adv = 1;
+      else
+        return 0;
     } else {
       if (*name != *pat) return 0;
       name++;
@@ -328,7 +362,8 @@ static void m3_mult(const double *A, const double *B, double *C) {
   double T[9];
   for (int r = 0; r < 3; r++)
     for (int c = 0; c < 3; c++)
-      T[3 * r + c] = A[3 * r] * B[3 * c] + A[3 * r + 1] * B[3 * c + 1] + A[3 * r + 2] * B[3 * c + 2];
+      T[3 * r + c] =
+          A[3 * r] * B[3 * c] + A[3 * r + 1] * B[3 * c + 1] + A[3 * r + 2] * B[3 * c + 2];
   memcpy(C, T, sizeof T);
 }
 static void m3_vec(const double *A, const double *v, double *o) {
@@ -490,10 +525,10 @@ static int decompose(const hfc_dof *dofs, int nd, const double *Q, const double 
     double A1[3] = {near_angle(a1, p0), near_angle(b1, p1), near_angle(c1, p2)};
     double A2[3] = {near_angle(a1 + M_PI, p0), near_angle(M_PI - b1, p1),
                     near_angle(c1 + M_PI, p2)};
-    double d1 = (A1[0] - p0) * (A1[0] - p0) + (A1[1] - p1) * (A1[1] - p1) +
-                (A1[2] - p2) * (A1[2] - p2);
-    double d2 = (A2[0] - p0) * (A2[0] - p0) + (A2[1] - p1) * (A2[1] - p1) +
-                (A2[2] - p2) * (A2[2] - p2);
+    double d1 =
+        (A1[0] - p0) * (A1[0] - p0) + (A1[1] - p1) * (A1[1] - p1) + (A1[2] - p2) * (A1[2] - p2);
+    double d2 =
+        (A2[0] - p0) * (A2[0] - p0) + (A2[1] - p1) * (A2[1] - p1) + (A2[2] - p2) * (A2[2] - p2);
     /* With 2 DOFs the third angle is dropped, so only the branch with the smaller third angle
      * keeps the two that remain meaningful. */
     if (nd == 2) {
@@ -609,10 +644,10 @@ typedef struct plan {
   const hfc_bvh *src;
   const hfc_skeleton *dst;
   int32_t *src_of_dst, *canon_of_dst;
-  double *B;       /* [16 nd] target rest world */
-  double *Wref;    /* [16 ns] source world at the reference pose */
-  double *A;       /* [9 nd] rest alignment */
-  double C[9];     /* source world -> target world */
+  double *B;    /* [16 nd] target rest world */
+  double *Wref; /* [16 ns] source world at the reference pose */
+  double *A;    /* [9 nd] rest alignment */
+  double C[9];  /* source world -> target world */
   double scale;
   int32_t src_hips, dst_hips;
   /* The translation anchor: the midpoint of joints anchor[0], anchor[1] (the two thighs, or the
@@ -648,17 +683,20 @@ static int body_basis(const double *W, const int32_t *by, double *Bas) {
   int32_t h = by[HFC_CJ_HIPS], u = first_of(by, up_c, 4);
   int32_t l = -1, r = -1;
   for (int i = 0; i < 4 && l < 0; i++)
-    if (by[l_c[i]] >= 0 && by[l_c[i] + HFC_CJ_SIDE] >= 0) l = by[l_c[i]], r = by[l_c[i] + HFC_CJ_SIDE];
+    if (by[l_c[i]] >= 0 && by[l_c[i] + HFC_CJ_SIDE] >= 0)
+      l = by[l_c[i]], r = by[l_c[i] + HFC_CJ_SIDE];
   if (h < 0 || u < 0 || l < 0) return -1;
   double ph[3], pu[3], pl[3], pr[3], up[3], left[3], fwd[3];
-  pos16(W, (size_t)h, ph), pos16(W, (size_t)u, pu), pos16(W, (size_t)l, pl), pos16(W, (size_t)r, pr);
+  pos16(W, (size_t)h, ph), pos16(W, (size_t)u, pu), pos16(W, (size_t)l, pl),
+      pos16(W, (size_t)r, pr);
   for (int k = 0; k < 3; k++) up[k] = pu[k] - ph[k], left[k] = pl[k] - pr[k];
   if (normalize3(up) < 0) return -1;
   double d = dot3(left, up);
   for (int k = 0; k < 3; k++) left[k] -= d * up[k];
   if (normalize3(left) < 0) return -1;
   cross3(left, up, fwd);
-  for (int r2 = 0; r2 < 3; r2++) Bas[3 * r2] = left[r2], Bas[3 * r2 + 1] = up[r2], Bas[3 * r2 + 2] = fwd[r2];
+  for (int r2 = 0; r2 < 3; r2++)
+    Bas[3 * r2] = left[r2], Bas[3 * r2 + 1] = up[r2], Bas[3 * r2 + 2] = fwd[r2];
   return 0;
 }
 
@@ -841,8 +879,8 @@ static int retarget_frame(const plan *p, const double *W, const double *prev_the
       double Ws[9], Wr[9], dR[9];
       rot_of(W + 16 * (size_t)sj, Ws);
       rot_of(p->Wref + 16 * (size_t)sj, Wr);
-      m3_mult(Ws, Wr, dR);      /* W_s(f) W_s(ref)^T */
-      m3_mul(p->C, dR, dR);     /* C dR C^T */
+      m3_mult(Ws, Wr, dR);  /* W_s(f) W_s(ref)^T */
+      m3_mul(p->C, dR, dR); /* C dR C^T */
       m3_mult(dR, p->C, dR);
       m3_mul(dR, p->A + 9 * j, D);
       m3_mul(D, Br, D);
@@ -851,8 +889,10 @@ static int retarget_frame(const plan *p, const double *W, const double *prev_the
     if (j == 0) {
       /* G_0 = R(alpha) rest_local_0 with the root's own DOFs at 0. */
       double Ra[9], w[3];
-      if (sj >= 0) m3_mult(D, Rl, Ra);
-      else memcpy(Ra, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1}, sizeof Ra);
+      if (sj >= 0)
+        m3_mult(D, Rl, Ra);
+      else
+        memcpy(Ra, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1}, sizeof Ra);
       rot_log(Ra, w);
       /* The same rotation is also (th - 2 pi) about the same axis. Take it when it is nearer
        * the previous frame's alpha, so that a turn through pi does not flip alpha's sign; but
@@ -973,7 +1013,8 @@ int hfc_retarget_apply_hand_pose(const hfc_bvh *pose, size_t pose_frame, const c
   HFC_NEW_ARRAY(pos, 3 * dst->n_joints);
   HFC_NEW_ZEROED(th, dst->n_dofs + 1);
   HFC_NEW_ARRAY(prev, dst->n_dofs + 1);
-  if (!W || !Gr || !pos || !th || !prev) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
+  if (!W || !Gr || !pos || !th || !prev)
+    HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
   /* The current angles seed the branch choice, so the blend is between nearby values. */
   memcpy(prev, theta, dst->n_dofs * sizeof *prev);
   hfc_bvh_world(pose, pose_frame, W);

@@ -29,15 +29,15 @@
 
 /* Naming styles. Source styles and target rig styles share the same tables. */
 enum {
-  HFC_STYLE_AUTO = 0,       /* detect from the names (hfc_retarget_detect_style) */
-  HFC_STYLE_MOTIONBUILDER,  /* CMU MotionBuilder-friendly BVH and MakeHuman cmu_mb rig */
-  HFC_STYLE_CMU_3DSMAX,     /* CMU 3dsMax-friendly BVH (Hahne): LeftHip, LeftCollar, lowerback */
-  HFC_STYLE_DAZ,            /* CMU DAZ-friendly BVH (Hahne): hip, abdomen, rShldr */
-  HFC_STYLE_ICLONE,         /* Reallusion iClone CC_Base rig */
-  HFC_STYLE_OPTITRACK,      /* OptiTrack/Motive-like (AnimatedDrawings fair1): Spine..Spine3 */
-  HFC_STYLE_MAKEHUMAN,      /* MakeHuman default (163 bones) and default_no_toes */
-  HFC_STYLE_GAME_ENGINE,    /* MakeHuman game_engine (Unreal-like names) */
-  HFC_STYLE_SAME_NAMES,     /* source and target share joint names, axes and units */
+  HFC_STYLE_AUTO = 0,      /* detect from the names (hfc_retarget_detect_style) */
+  HFC_STYLE_MOTIONBUILDER, /* CMU MotionBuilder-friendly BVH and MakeHuman cmu_mb rig */
+  HFC_STYLE_CMU_3DSMAX,    /* CMU 3dsMax-friendly BVH (Hahne): LeftHip, LeftCollar, lowerback */
+  HFC_STYLE_DAZ,           /* CMU DAZ-friendly BVH (Hahne): hip, abdomen, rShldr */
+  HFC_STYLE_ICLONE,        /* Reallusion iClone CC_Base rig */
+  HFC_STYLE_OPTITRACK,     /* OptiTrack/Motive-like (AnimatedDrawings fair1): Spine..Spine3 */
+  HFC_STYLE_MAKEHUMAN,     /* MakeHuman default (163 bones) and default_no_toes */
+  HFC_STYLE_GAME_ENGINE,   /* MakeHuman game_engine (Unreal-like names) */
+  HFC_STYLE_SAME_NAMES,    /* source and target share joint names, axes and units */
   HFC_STYLE_COUNT
 };
 
@@ -45,7 +45,7 @@ enum {
 enum {
   HFC_CJ_NONE = -1, /* a known joint that is not transferred */
   HFC_CJ_HIPS = 0,
-  HFC_CJ_SPINE,  /* lowest spine bone */
+  HFC_CJ_SPINE, /* lowest spine bone */
   HFC_CJ_SPINE1,
   HFC_CJ_SPINE2,
   HFC_CJ_SPINE3, /* upper chest, parent of the clavicles */
@@ -80,8 +80,8 @@ enum {
   HFC_CJ_COUNT = HFC_CJ_R_CLAVICLE + (HFC_CJ_R_CLAVICLE - HFC_CJ_L_CLAVICLE)
 };
 #define HFC_CJ_SIDE (HFC_CJ_R_CLAVICLE - HFC_CJ_L_CLAVICLE)
-#define HFC_CJ_IS_FINGER(c)                                                         \
-  (((c) >= HFC_CJ_L_MIDDLE1 && (c) <= HFC_CJ_L_THUMB3) ||                           \
+#define HFC_CJ_IS_FINGER(c)                               \
+  (((c) >= HFC_CJ_L_MIDDLE1 && (c) <= HFC_CJ_L_THUMB3) || \
    ((c) >= HFC_CJ_L_MIDDLE1 + HFC_CJ_SIDE && (c) <= HFC_CJ_L_THUMB3 + HFC_CJ_SIDE))
 
 /* "hips", "l_forearm", "r_index2", ...; "" when out of range. Never NULL. */
@@ -97,9 +97,9 @@ int hfc_retarget_detect_style(const char (*names)[HFC_CHARACTER_NAME_MAX], size_
 int hfc_retarget_canonical(int style, const char *name);
 
 typedef struct hfc_retarget_opts {
-  int source_style; /* HFC_STYLE_*; AUTO detects */
-  int target_style; /* AUTO detects; SAME_NAMES on either side matches names directly */
-  int strict;       /* 1: a source joint unknown to its table is an error naming it */
+  int source_style;    /* HFC_STYLE_*; AUTO detects */
+  int target_style;    /* AUTO detects; SAME_NAMES on either side matches names directly */
+  int strict;          /* 1: a source joint unknown to its table is an error naming it */
   int rest_from_frame; /* 0: the reference pose is the BVH zero pose; 1: frame rest_frame */
   size_t rest_frame;
   int origin_zero_pose; /* 0: translation is relative to frame origin_frame (default 0);
@@ -113,13 +113,13 @@ typedef struct hfc_retarget_opts {
 typedef struct hfc_motion {
   size_t n_frames, n_dofs;
   double frame_time;
-  double *theta; /* [n_frames * n_dofs] radians */
-  double *alpha; /* [3 * n_frames] root rotation, Rodrigues vector */
-  double *t;     /* [3 * n_frames] root translation, target units */
-  size_t n_mapped;      /* target joints driven by a source joint */
+  double *theta;                  /* [n_frames * n_dofs] radians */
+  double *alpha;                  /* [3 * n_frames] root rotation, Rodrigues vector */
+  double *t;                      /* [3 * n_frames] root translation, target units */
+  size_t n_mapped;                /* target joints driven by a source joint */
   int source_style, target_style; /* as used (after detection) */
-  double scale;         /* as used */
-  double world_rotation[9]; /* C: source world axes -> target world axes (row-major) */
+  double scale;                   /* as used */
+  double world_rotation[9];       /* C: source world axes -> target world axes (row-major) */
 } hfc_motion;
 void hfc_motion_free(hfc_motion *m);
 

@@ -25,8 +25,8 @@ static const clip clips[] = {
     {"cmu_mocap/cmu_05_11_dance_pirouette.bvh", 592, 43, 14, 132, 0.00833333, 15.3137, 84.8855,
      -22.259, 30.2347},
     {"cmu_mocap/cmu_12_03_walk.bvh", 566, 31, 7, 96, 0.0083333, -1.4385, 16.4063, 2.3942, 10.6575},
-    {"cmu_mocap/cmu_131_03_start_hop_stop.bvh", 1102, 31, 7, 96, 0.0083333, 5.1723, 16.9371,
-     2.9281, 13.7094},
+    {"cmu_mocap/cmu_131_03_start_hop_stop.bvh", 1102, 31, 7, 96, 0.0083333, 5.1723, 16.9371, 2.9281,
+     13.7094},
     {"cmu_mocap/cmu_141_16_wave_hello.bvh", 299, 31, 7, 96, 0.008333, 11.053083, 17.285085,
      11.423885, -0.361500},
     {"cmu_mocap/cmu_14_14_jumping_jacks_subset_30fps.bvh", 125, 31, 7, 96, 0.03333, -1.9935,
@@ -35,14 +35,13 @@ static const clip clips[] = {
      14.023700, 6.621100},
     {"animated_drawings_fair1_mocap/fair1_dab.bvh", 339, 27, 7, 84, 0.0333333, -1.2344, -0.5247,
      -3.2595, 0.0},
-    {"animated_drawings_fair1_mocap/fair1_jumping.bvh", 654, 27, 7, 84, 0.008342, -2.6667,
-     -46.1459, 0.8184, 0.0},
+    {"animated_drawings_fair1_mocap/fair1_jumping.bvh", 654, 27, 7, 84, 0.008342, -2.6667, -46.1459,
+     0.8184, 0.0},
     {"animated_drawings_fair1_mocap/fair1_wave_hello.bvh", 839, 27, 7, 84, 0.008342, 0.7273,
      -2.3032, 0.7938, 0.0},
     {"makehuman_poses_cc0/fight01.bvh", 1, 163, 49, 978, 0.041667, 0.0, 0.402974, 0.0, -0.000003},
     {"makehuman_poses_cc0/sit01.bvh", 1, 163, 49, 978, 0.041667, 0.0, 0.517901, 0.0, -0.000001},
-    {"makehuman_poses_cc0/standing01.bvh", 1, 163, 49, 891, 0.041667, 0.0, 0.639400, 0.0,
-     0.000002},
+    {"makehuman_poses_cc0/standing01.bvh", 1, 163, 49, 891, 0.041667, 0.0, 0.639400, 0.0, 0.000002},
 };
 
 static void test_parse_every_clip(void **state) {
@@ -63,7 +62,8 @@ static void test_parse_every_clip(void **state) {
     HFC_ASSERT_NEAR(b->values[last], c->last_first, 1e-12);
     HFC_ASSERT_NEAR(b->values[last + b->n_values - 1], c->last_last, 1e-12);
     assert_int_equal(b->parents[0], -1);
-    for (size_t j = 1; j < b->n_joints; j++) assert_true(b->parents[j] >= 0 && b->parents[j] < (int32_t)j);
+    for (size_t j = 1; j < b->n_joints; j++)
+      assert_true(b->parents[j] >= 0 && b->parents[j] < (int32_t)j);
     hfc_bvh_free(b);
   }
 }
@@ -218,12 +218,12 @@ static void test_hostile_rejected(void **state) {
       {ZL, "", "bad.bvh:24: motion truncated: 1 of 2 frames"},
       {ZL, "0 0 0 0\n", "bad.bvh:25: 4 values on frame 1, expected 15"},
       {ZL, "0 " ZL, "bad.bvh:25: more than 15 values on frame 1"},
-      {ZL, ZL ZL,
-       "bad.bvh:26: more frame lines than 'Frames: 2'"},
+      {ZL, ZL ZL, "bad.bvh:26: more frame lines than 'Frames: 2'"},
       {"1 2 3 10", "1 2 nan 10", "bad.bvh:24: non-finite value 'nan'"},
       {"1 2 3 10", "1 2 inf 10", "bad.bvh:24: non-finite value 'inf'"},
       {"1 2 3 10", "1 2 3x 10", "bad.bvh:24: '3x' is not a number"},
-      {"Xrotation Zrotation", "Wrotation Zrotation", "bad.bvh:9: unknown channel 'Wrotation' in joint 'Chest'"},
+      {"Xrotation Zrotation", "Wrotation Zrotation",
+       "bad.bvh:9: unknown channel 'Wrotation' in joint 'Chest'"},
       {"CHANNELS 3 X", "CHANNELS 7 X", "bad.bvh:9: channel count 7"},
       {"CHANNELS 3 X", "CHANNELS 3 Zrotation Zrotation X", "bad.bvh:9: channel 'Zrotation' twice"},
       {"Frames: 2", "Frames: 99999999999", "bad.bvh:22: frame count"},
@@ -269,7 +269,8 @@ static void test_hostile_rejected(void **state) {
 static void test_to_skeleton(void **state) {
   (void)state;
   hfc_bvh *b;
-  HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path("cmu_mocap/cmu_05_11_dance_pirouette.bvh"), NULL, &b));
+  HFC_ASSERT_OK(
+      hfc_bvh_read(hfc_test_data_path("cmu_mocap/cmu_05_11_dance_pirouette.bvh"), NULL, &b));
   hfc_skeleton s;
   HFC_ASSERT_OK(hfc_bvh_to_skeleton(b, &s));
   HFC_ASSERT_OK(hfc_skeleton_validate(&s, "pirouette"));
@@ -321,7 +322,7 @@ static void test_to_skeleton(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_parse_every_clip), cmocka_unit_test(test_crlf_equals_lf),
+      cmocka_unit_test(test_parse_every_clip),   cmocka_unit_test(test_crlf_equals_lf),
       cmocka_unit_test(test_channels_and_scale), cmocka_unit_test(test_hostile_rejected),
       cmocka_unit_test(test_to_skeleton),
   };

@@ -40,7 +40,8 @@ static void joint_pos(cJSON *joints, const char *name, double *p) {
  * y = head->tail, x = world x made orthogonal (world z for bones along x), 3 DOFs about the
  * joint's own x, y, z. */
 static void load_mh_skeleton(const char *rig, hfc_skeleton *s) {
-  if (!base_mesh) HFC_ASSERT_OK(hfc_obj_read(hfc_test_data_path("makehuman/mesh/base.obj"), &base_mesh));
+  if (!base_mesh)
+    HFC_ASSERT_OK(hfc_obj_read(hfc_test_data_path("makehuman/mesh/base.obj"), &base_mesh));
   char rel[128];
   snprintf(rel, sizeof rel, "makehuman/rigs/%s.mhskel", rig);
   size_t n;
@@ -59,8 +60,7 @@ static void load_mh_skeleton(const char *rig, hfc_skeleton *s) {
     if (!cJSON_IsString(par)) order[no++] = b;
   }
   assert_int_equal(no, 1);
-  for (size_t i = 0; i < no; i++)
-    cJSON_ArrayForEach(b, bones) {
+  for (size_t i = 0; i < no; i++) cJSON_ArrayForEach(b, bones) {
       cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
       if (cJSON_IsString(par) && strcmp(par->valuestring, order[i]->string) == 0) order[no++] = b;
     }
@@ -86,10 +86,12 @@ static void load_mh_skeleton(const char *rig, hfc_skeleton *s) {
     for (int k = 0; k < 3; k++) x[k] -= d * y[k], nx += x[k] * x[k];
     nx = sqrt(nx);
     for (int k = 0; k < 3; k++) x[k] /= nx;
-    z[0] = x[1] * y[2] - x[2] * y[1], z[1] = x[2] * y[0] - x[0] * y[2], z[2] = x[0] * y[1] - x[1] * y[0];
+    z[0] = x[1] * y[2] - x[2] * y[1], z[1] = x[2] * y[0] - x[0] * y[2],
+    z[2] = x[0] * y[1] - x[1] * y[0];
     double *M = B + 16 * j;
     memset(M, 0, 16 * sizeof *M);
-    for (int r = 0; r < 3; r++) M[4 * r] = x[r], M[4 * r + 1] = y[r], M[4 * r + 2] = z[r], M[4 * r + 3] = h[r];
+    for (int r = 0; r < 3; r++)
+      M[4 * r] = x[r], M[4 * r + 1] = y[r], M[4 * r + 2] = z[r], M[4 * r + 3] = h[r];
     M[15] = 1;
     double *L = s->rest_local + 16 * j;
     if (s->parents[j] < 0) {
@@ -183,10 +185,9 @@ static const char *all_clips[] = {
     "makehuman_poses_cc0/standing01.bvh",
 };
 static const int all_styles[] = {
-    HFC_STYLE_ICLONE,        HFC_STYLE_DAZ,           HFC_STYLE_MOTIONBUILDER,
-    HFC_STYLE_CMU_3DSMAX,    HFC_STYLE_MOTIONBUILDER, HFC_STYLE_CMU_3DSMAX,
-    HFC_STYLE_MOTIONBUILDER, HFC_STYLE_OPTITRACK,     HFC_STYLE_OPTITRACK,
-    HFC_STYLE_OPTITRACK,     HFC_STYLE_MAKEHUMAN,     HFC_STYLE_MAKEHUMAN,
+    HFC_STYLE_ICLONE,        HFC_STYLE_DAZ,        HFC_STYLE_MOTIONBUILDER, HFC_STYLE_CMU_3DSMAX,
+    HFC_STYLE_MOTIONBUILDER, HFC_STYLE_CMU_3DSMAX, HFC_STYLE_MOTIONBUILDER, HFC_STYLE_OPTITRACK,
+    HFC_STYLE_OPTITRACK,     HFC_STYLE_OPTITRACK,  HFC_STYLE_MAKEHUMAN,     HFC_STYLE_MAKEHUMAN,
     HFC_STYLE_MAKEHUMAN};
 #define N_CLIPS (sizeof all_clips / sizeof all_clips[0])
 
@@ -221,10 +222,13 @@ static void test_styles_and_strict_mapping(void **state) {
     hfc_bvh_free(b);
   }
   assert_string_equal(hfc_retarget_canonical_name(HFC_CJ_L_FOREARM + HFC_CJ_SIDE), "r_forearm");
-  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_MAKEHUMAN, "finger3-2.R"), HFC_CJ_L_MIDDLE2 + HFC_CJ_SIDE);
-  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_ICLONE, "CC_Base_L_ForearmTwist02"), HFC_CJ_NONE);
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_MAKEHUMAN, "finger3-2.R"),
+                   HFC_CJ_L_MIDDLE2 + HFC_CJ_SIDE);
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_ICLONE, "CC_Base_L_ForearmTwist02"),
+                   HFC_CJ_NONE);
   assert_int_equal(hfc_retarget_canonical(HFC_STYLE_CMU_3DSMAX, "LeftShoulder"), HFC_CJ_L_ARM);
-  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_MOTIONBUILDER, "LeftShoulder"), HFC_CJ_L_CLAVICLE);
+  assert_int_equal(hfc_retarget_canonical(HFC_STYLE_MOTIONBUILDER, "LeftShoulder"),
+                   HFC_CJ_L_CLAVICLE);
 
   /* An unknown joint: strict names it, lenient skips it. */
   size_t n;
@@ -235,7 +239,8 @@ static void test_styles_and_strict_mapping(void **state) {
   hfc_bvh *b;
   HFC_ASSERT_OK(hfc_bvh_parse(raw, n, "odd.bvh", NULL, &b));
   hfc_retarget_opts strict = {.strict = 1};
-  HFC_ASSERT_FAILS_WITH(hfc_retarget_map(b, "odd.bvh", &mb, &strict, map), "odd.bvh: joint 'LTentl' cannot be mapped");
+  HFC_ASSERT_FAILS_WITH(hfc_retarget_map(b, "odd.bvh", &mb, &strict, map),
+                        "odd.bvh: joint 'LTentl' cannot be mapped");
   HFC_ASSERT_OK(hfc_retarget_map(b, "odd.bvh", &mb, NULL, map));
   size_t n_mapped = 0;
   for (size_t j = 0; j < mb.n_joints; j++) n_mapped += map[j] >= 0;
@@ -258,8 +263,9 @@ static void steps_and_medians(const double *pos, size_t nj, size_t nf, double *s
   for (size_t j = 0; j < nj; j++) {
     for (size_t f = 0; f + 1 < nf; f++) {
       const double *a = pos + 3 * (nj * f + j), *c = pos + 3 * (nj * (f + 1) + j);
-      steps[j * nf + f] = tmp[f] = sqrt((a[0] - c[0]) * (a[0] - c[0]) +
-                                        (a[1] - c[1]) * (a[1] - c[1]) + (a[2] - c[2]) * (a[2] - c[2]));
+      steps[j * nf + f] = tmp[f] =
+          sqrt((a[0] - c[0]) * (a[0] - c[0]) + (a[1] - c[1]) * (a[1] - c[1]) +
+               (a[2] - c[2]) * (a[2] - c[2]));
     }
     qsort(tmp, nf - 1, sizeof *tmp, cmp_double);
     med[j] = tmp[(nf - 1) / 2];
@@ -273,7 +279,8 @@ static void steps_and_medians(const double *pos, size_t nj, size_t nf, double *s
  * step-to-median ratio over those joints (the literal "5x its median" test, which the real
  * clips fail by themselves: 12_03's T-pose frame, fair1_jumping's glitches). */
 static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *s, double *worst,
-                       double *src_worst, double *worst_dtheta, double *worst_dalpha, size_t *n_wraps, size_t *n_mapped) {
+                       double *src_worst, double *worst_dtheta, double *worst_dalpha,
+                       size_t *n_wraps, size_t *n_mapped) {
   hfc_motion *m;
   HFC_ASSERT_OK(hfc_retarget_bvh(b, label, s, NULL, &m));
   *n_mapped = m->n_mapped;
@@ -286,7 +293,8 @@ static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *
     fk(s, m->theta + f * m->n_dofs, m->alpha + 3 * f, m->t + 3 * f, pos + 3 * nj * f);
     hfc_bvh_world(b, f, W);
     for (size_t j = 0; j < ns; j++)
-      for (int k = 0; k < 3; k++) spos[3 * (ns * f + j) + (size_t)k] = W[16 * j + 4 * (size_t)k + 3];
+      for (int k = 0; k < 3; k++)
+        spos[3 * (ns * f + j) + (size_t)k] = W[16 * j + 4 * (size_t)k + 3];
   }
   *worst = *src_worst = *worst_dtheta = *worst_dalpha = 0;
   *n_wraps = 0;
@@ -335,7 +343,8 @@ static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *
   }
   for (size_t f = 1; f < nf; f++)
     for (size_t d = 0; d < m->n_dofs; d++)
-      *worst_dtheta = fmax(*worst_dtheta, fabs(m->theta[f * m->n_dofs + d] - m->theta[(f - 1) * m->n_dofs + d]));
+      *worst_dtheta = fmax(*worst_dtheta,
+                           fabs(m->theta[f * m->n_dofs + d] - m->theta[(f - 1) * m->n_dofs + d]));
   free(pos), free(spos), free(W), free(map);
   hfc_motion_free(m);
 }
@@ -376,8 +385,8 @@ static double bone_direction_error(const hfc_bvh *b, const hfc_skeleton *s, cons
                 m->world_rotation[3 * r + 2] * ds[2];
       double cx = dt[1] * dc[2] - dt[2] * dc[1], cy = dt[2] * dc[0] - dt[0] * dc[2],
              cz = dt[0] * dc[1] - dt[1] * dc[0];
-      double ang = atan2(sqrt(cx * cx + cy * cy + cz * cz),
-                         dt[0] * dc[0] + dt[1] * dc[1] + dt[2] * dc[2]);
+      double ang =
+          atan2(sqrt(cx * cx + cy * cy + cz * cz), dt[0] * dc[0] + dt[1] * dc[1] + dt[2] * dc[2]);
       worst = fmax(worst, ang);
     }
   }
@@ -398,9 +407,10 @@ static void test_every_clip_no_flips(void **state) {
       double ratio, src_ratio, dth, dal;
       size_t nm, nw;
       flip_stats(b, all_clips[i], &s, &ratio, &src_ratio, &dth, &dal, &nw, &nm);
-      print_message("%-8s %-52s frames %4zu mapped %3zu  step/median rel. %5.2f (source alone "
-                    "%7.2f)  max dtheta %.3f dalpha %.3f (%zu wraps)\n",
-                    rigs[r], all_clips[i], b->n_frames, nm, ratio, src_ratio, dth, dal, nw);
+      print_message(
+          "%-8s %-52s frames %4zu mapped %3zu  step/median rel. %5.2f (source alone "
+          "%7.2f)  max dtheta %.3f dalpha %.3f (%zu wraps)\n",
+          rigs[r], all_clips[i], b->n_frames, nm, ratio, src_ratio, dth, dal, nw);
       assert_true(ratio < 5.0);
       assert_true(dal < 1.0); /* a Rodrigues sign or 2 pi flip would be about 2 or more */
       if (b->n_frames > 1) {
@@ -417,7 +427,6 @@ static void test_every_clip_no_flips(void **state) {
     hfc_skeleton_clear(&s);
   }
 }
-
 
 /* A clip retargeted onto its own skeleton (hfc_bvh_to_skeleton, names matched directly,
  * translation from the zero pose) reproduces its world joint positions. */
@@ -441,7 +450,8 @@ static void test_own_skeleton_reproduces(void **state) {
     }
     hfc_skeleton s;
     HFC_ASSERT_OK(hfc_bvh_to_skeleton(b, &s));
-    hfc_retarget_opts o = {.source_style = HFC_STYLE_SAME_NAMES, .strict = 1, .origin_zero_pose = 1};
+    hfc_retarget_opts o = {
+        .source_style = HFC_STYLE_SAME_NAMES, .strict = 1, .origin_zero_pose = 1};
     hfc_motion *m;
     HFC_ASSERT_OK(hfc_retarget_bvh(b, all_clips[i], &s, &o, &m));
     assert_int_equal(m->n_mapped, b->n_joints);
@@ -457,7 +467,8 @@ static void test_own_skeleton_reproduces(void **state) {
           size = fmax(size, fabs(W[16 * j + 4 * (size_t)k + 3]));
         }
     }
-    print_message("%-52s max joint position error %.3g (coordinates up to %.4g)\n", all_clips[i], err, size);
+    print_message("%-52s max joint position error %.3g (coordinates up to %.4g)\n", all_clips[i],
+                  err, size);
     HFC_ASSERT_NEAR(err, 0, 1e-6);
     free(pos);
     free(W);
@@ -509,9 +520,10 @@ static void test_tpose_onto_apose(void **state) {
   double dy = 0; /* in target axes */
   for (int k = 0; k < 3; k++) dy += m->world_rotation[3 + k] * d[k];
   double e_src = asin(dy / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])) * 180 / M_PI;
-  print_message("upper arm elevation: MakeHuman rest %.1f, source frame 0 %.1f, retargeted %.1f "
-                "(right %.1f), without rest alignment %.1f degrees\n",
-                e_rest, e_src, e_al, e_al_r, e_raw);
+  print_message(
+      "upper arm elevation: MakeHuman rest %.1f, source frame 0 %.1f, retargeted %.1f "
+      "(right %.1f), without rest alignment %.1f degrees\n",
+      e_rest, e_src, e_al, e_al_r, e_raw);
   HFC_ASSERT_NEAR(e_al, e_src, 1e-6);
   HFC_ASSERT_NEAR(e_al_r, e_src, 2.0);
   assert_true(e_rest < -30);
@@ -534,7 +546,8 @@ static double finger_reach(const hfc_skeleton *s, const double *theta, const dou
   snprintf(b, sizeof b, "finger3-3.%s", side);
   int32_t ia = hfc_skeleton_find(s, a), ib = hfc_skeleton_find(s, b);
   double d = 0;
-  for (int k = 0; k < 3; k++) d += (pos[3 * ib + k] - pos[3 * ia + k]) * (pos[3 * ib + k] - pos[3 * ia + k]);
+  for (int k = 0; k < 3; k++)
+    d += (pos[3 * ib + k] - pos[3 * ia + k]) * (pos[3 * ib + k] - pos[3 * ia + k]);
   free(pos);
   return sqrt(d);
 }
@@ -546,7 +559,8 @@ static void test_hand_pose(void **state) {
   hfc_skeleton s;
   load_mh_skeleton("default", &s);
   hfc_bvh *walk, *fight;
-  HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path("cmu_mocap/cmu_16_11_walk_veer_left.bvh"), NULL, &walk));
+  HFC_ASSERT_OK(
+      hfc_bvh_read(hfc_test_data_path("cmu_mocap/cmu_16_11_walk_veer_left.bvh"), NULL, &walk));
   HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path("makehuman_poses_cc0/fight01.bvh"), NULL, &fight));
   hfc_motion *m;
   HFC_ASSERT_OK(hfc_retarget_bvh(walk, "walk", &s, NULL, &m));
@@ -578,15 +592,17 @@ static void test_hand_pose(void **state) {
   double q0 = finger_reach(&s, th0, al, t, "R"), q1 = finger_reach(&s, full, al, t, "R");
   double qh = finger_reach(&s, half, al, t, "R");
   /* fight01 clenches only the right hand; its left fingers are at rest. */
-  print_message("fight01: %zu finger DOFs changed; wrist-to-middle-distal right %.3f -> %.3f "
-                "(half weight %.3f), left %.3f -> %.3f (dm)\n",
-                n_changed, q0, q1, qh, r0, r1);
+  print_message(
+      "fight01: %zu finger DOFs changed; wrist-to-middle-distal right %.3f -> %.3f "
+      "(half weight %.3f), left %.3f -> %.3f (dm)\n",
+      n_changed, q0, q1, qh, r0, r1);
   assert_true(n_changed >= 20);
   assert_true(q1 < 0.7 * q0);
   assert_true(qh < q0 && qh > q1);
   HFC_ASSERT_NEAR(r1, r0, 0.05 * r0);
-  HFC_ASSERT_FAILS_WITH(hfc_retarget_apply_hand_pose(fight, 0, "fight01.bvh", &s, NULL, 1.5, 3, full),
-                        "fight01.bvh: hand pose weight");
+  HFC_ASSERT_FAILS_WITH(
+      hfc_retarget_apply_hand_pose(fight, 0, "fight01.bvh", &s, NULL, 1.5, 3, full),
+      "fight01.bvh: hand pose weight");
   free(full), free(half), free(left);
   hfc_motion_free(m);
   hfc_bvh_free(walk);
