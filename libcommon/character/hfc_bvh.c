@@ -148,6 +148,10 @@ static int parse_hierarchy(scan *s, hfc_bvh *b, double scale) {
     if (len >= HFC_CHARACTER_NAME_MAX)
       HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name '%s' longer than %d bytes", s->label,
                     s->line, hfc__show_token(tok, len, show), HFC_CHARACTER_NAME_MAX - 1);
+    for (size_t k = 0; k < len; k++)
+      if ((unsigned char)tok[k] < 0x20 || tok[k] == 0x7f)
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: joint name '%s' has a control byte", s->label,
+                      s->line, hfc__show_token(tok, len, show));
     if (b->n_joints >= HFC_BVH_MAX_JOINTS)
       HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s:%ld: more than %d joints", s->label, s->line,
                     HFC_BVH_MAX_JOINTS);

@@ -233,6 +233,7 @@ static void test_hostile_rejected(void **state) {
       {"JOINT Leg", "JOINT Chest", "bad.bvh:15: joint name 'Chest' used twice"},
       {"MOTION", "MOTIONS", "bad.bvh:21: 'MOTIONS' where 'MOTION'"},
       {"HIERARCHY", "HIERARCH", "bad.bvh:1: 'HIERARCH' where 'HIERARCHY'"},
+      {"JOINT Leg", "JOINT L\x01g", "bad.bvh:15: joint name 'L?g' has a control byte"},
       {"    OFFSET 1 -1 0\n", "    OFFSET 1 -1\n", "bad.bvh:18: 'CHANNELS' is not a number"},
   };
   char buf[2048];
