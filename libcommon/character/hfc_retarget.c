@@ -845,19 +845,12 @@ static int plan_build(const hfc_bvh *src, const char *label, const hfc_skeleton 
       rot_between(dt, ds, p->A + 9 * j);
     }
   }
-  if (o->origin_zero_pose || src->n_frames == 0) {
-    double *W0 = hfc_malloc_array(16 * ns, sizeof *W0);
-    if (!W0) return HFC_ENOMEM;
-    hfc_bvh_world(src, HFC_BVH_ZERO_POSE, W0);
-    anchor_pos(W0, p->s_anchor, p->origin);
-    free(W0);
-  } else {
-    double *W0 = hfc_malloc_array(16 * ns, sizeof *W0);
-    if (!W0) return HFC_ENOMEM;
-    hfc_bvh_world(src, o->origin_frame, W0);
-    anchor_pos(W0, p->s_anchor, p->origin);
-    free(W0);
-  }
+  double *W0 = hfc_malloc_array(16 * ns, sizeof *W0);
+  if (!W0) return HFC_ENOMEM;
+  int zero = o->origin_zero_pose || src->n_frames == 0;
+  hfc_bvh_world(src, zero ? HFC_BVH_ZERO_POSE : o->origin_frame, W0);
+  anchor_pos(W0, p->s_anchor, p->origin);
+  free(W0);
   return HFC_OK;
 }
 
