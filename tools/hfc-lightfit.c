@@ -1,0 +1,326 @@
+/* hfc-lightfit: fit each studio camera's 27 SH lighting coefficients (METHOD.md section 5,
+ * stage 3) from posed, coloured meshes and the recorded images. */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/hfc_alloc.h"
+#include "core/hfc_cli.h"
+#include "core/hfc_error.h"
+#include "core/hfc_image.h"
+#include "core/hfc_log.h"
+#include "core/hfc_path.h"
+#include "geom/hfc_camera.h"
+#include "geom/hfc_mesh.h"
+#include "io/hfc_colmap.h"
+#include "io/hfc_image_io.h"
+#include "io/hfc_meshio.h"
+#include "render/hfc_lightfit.h"
+#include "render/hfc_raster.h"
+#include "render/hfc_render.h"
+#include "render/hfc_sh.h"
+
+static struct cmdline {
+  const char *studio, *masks, *meshes, *frames, *output;
+  int samples, seed, edge, iterations;
+  double huber;
+} cmd = {NULL, "masks", "gt/meshes/%06d.ply", NULL, NULL, 2000, 1, 2, 10, 1.345};
+
+static const hfc_opt OPTS[] = {
+    {"studio", 0, HFC_OPT_STRING, &cmd.studio, "DIR",
+     "studio folder: DIR/calib (COLMAP text or binary model, image NAME = camXX) and "
+     "DIR/images/camXX/NNNNNN.png; required",
+     NULL, 0, 0},
+    {"masks", 0, HFC_OPT_STRING, &cmd.masks, "SUBDIR",
+     "mask folder inside DIR, SUBDIR/camXX/NNNNNN.png (default masks; gt/masks for synthetic "
+     "studios)",
+     NULL, 0, 0},
+    {"meshes", 0, HFC_OPT_STRING, &cmd.meshes, "PATTERN",
+     "posed mesh per frame, one integer field, relative to DIR unless absolute; per-vertex "
+     "colour = albedo (default gt/meshes/%06d.ply)",
+     NULL, 0, 0},
+    {"frames", 0, HFC_OPT_STRING, &cmd.frames, "LIST",
+     "frames to use: comma-separated numbers and inclusive ranges, e.g. 0-9,20,30-39; required",
+     NULL, 0, 0},
+    {"samples", 0, HFC_OPT_INT, &cmd.samples, "N",
+     "foreground pixels drawn per image (default 2000)", NULL, 1, 100000000},
+    {"edge", 0, HFC_OPT_INT, &cmd.edge, "PX",
+     "distance in pixels kept from the mask's and the render's silhouettes (default 2)", NULL, 0,
+     100},
+    {"iterations", 0, HFC_OPT_INT, &cmd.iterations, "N", "Huber IRLS iterations (default 10)",
+     NULL, 0, 1000},
+    {"huber", 0, HFC_OPT_DOUBLE, &cmd.huber, "K",
+     "Huber threshold in robust standard deviations (default 1.345)", NULL, 0.01, 100},
+    {"seed", 0, HFC_OPT_INT, &cmd.seed, "S", "pixel-sampling seed (default 1)", NULL, 0,
+     2147483647},
+    {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT",
+     "lighting file to write (docs/formats.md: one line per camera_id, 27 numbers); required",
+     NULL, 0, 0},
+    {0}};
+
+static const hfc_tool TOOL = {
+    "hfc-lightfit",
+    "fit per-camera spherical-harmonics lighting from posed coloured meshes",
+    "hfc-lightfit --studio DIR --frames LIST [options] -o lighting.txt",
+    "For every camera of DIR/calib and every listed frame, renders the frame's mesh into the\n"
+    "camera, samples foreground pixels (inside the mask, covered by the mesh, at least --edge\n"
+    "pixels from either silhouette) and fits colour = albedo * shade(world normal) per channel\n"
+    "by Huber-weighted least squares: 9 coefficients per channel, 27 per camera. Cameras must\n"
+    "be undistorted (PINHOLE or zero distortion). The output has one line per COLMAP\n"
+    "camera_id; each calib image (one per studio camera) must have its own camera_id.",
+    "hfc-lightfit --studio studio --masks gt/masks --meshes gt/meshes/%06d.ply --frames 0-9 "
+    "-o studio/lighting.txt",
+    OPTS,
+    0,
+    0};
+
+/* Parses "0-9,20,30-39" into a new array (caller frees). */
+static int parse_frames(const char *s, int64_t **out, size_t *n_out) {
+  *out = NULL;
+  *n_out = 0;
+  size_t cap = 0, n = 0;
+  int64_t *v = NULL;
+  const char *p = s;
+  int rc = 0;
+  while (1) {
+    char *e;
+    long long a = strtoll(p, &e, 10), b;
+    if (e == p || a < 0) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "--frames '%s': bad frame list", s);
+    p = e;
+    b = a;
+    if (*p == '-') {
+      const char *q = p + 1;
+      b = strtoll(q, &e, 10);
+      if (e == q || b < a)
+        HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "--frames '%s': bad range", s);
+      p = e;
+    }
+    if (b - a > 10000000 || n + (size_t)(b - a + 1) > 10000000)
+      HFC_FAIL_GOTO(rc, fail, HFC_ERANGE, "--frames '%s': too many frames", s);
+    for (long long f = a; f <= b; f++) {
+      if (n == cap) {
+        size_t nc = cap ? 2 * cap : 16;
+        int64_t *q = hfc_realloc_array(v, nc, sizeof *q);
+        if (!q) {
+          rc = HFC_ENOMEM;
+          goto fail;
+        }
+        v = q;
+        cap = nc;
+      }
+      v[n++] = f;
+    }
+    if (*p == '\0') break;
+    if (*p != ',') HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "--frames '%s': bad frame list", s);
+    p++;
+  }
+  *out = v;
+  *n_out = n;
+  return 0;
+fail:
+  free(v);
+  return rc;
+}
+
+/* The studio camera folder of a calib image NAME: "cam03", "cam03.png" or "cam03/x.png". */
+static void cam_folder(const char *name, char *buf, size_t cap) {
+  size_t i = 0;
+  while (name[i] && name[i] != '/' && name[i] != '.' && i + 1 < cap) {
+    buf[i] = name[i];
+    i++;
+  }
+  buf[i] = '\0';
+}
+
+typedef struct view {
+  uint32_t camera_id;
+  char folder[256];
+  hfc_raster_camera cam;
+  int width, height;
+  hfc_lightfit *fit;
+} view;
+
+/* Reads a frame's mesh as a triangle mesh with normals and colours. */
+static int load_mesh(const char *path, hfc_mesh **out, float **normals) {
+  *out = NULL;
+  *normals = NULL;
+  hfc_mesh *m = NULL, *t = NULL;
+  int rc;
+  HFC_CHECK_GOTO(rc, hfc_mesh_read(path, &m), fail);
+  if (!m->colors) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: mesh has no vertex colours (albedo)", path);
+  if (m->n_faces == 0) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: mesh has no faces", path);
+  int all_tri = 1;
+  for (size_t f = 0; f < m->n_faces; f++) all_tri = all_tri && hfc_mesh_face_size(m, f) == 3;
+  if (!all_tri) {
+    HFC_CHECK_GOTO(rc, hfc_mesh_triangulate(m, &t), fail);
+    hfc_mesh_free(m);
+    m = t;
+    t = NULL;
+  }
+  hfc_raster_mesh rm = {m->n_vertices, m->positions, NULL, m->n_faces, m->face_vertices,
+                        NULL, NULL, NULL};
+  HFC_CHECK_GOTO(rc, hfc_raster_mesh_check(&rm, path), fail);
+  float *n = hfc_malloc_array(m->n_vertices, 3 * sizeof(float));
+  if (!n) HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", path);
+  if (m->normals) {
+    /* the file's normals, unless they are unusable (zero) */
+    memcpy(n, m->normals, m->n_vertices * 3 * sizeof(float));
+  } else if ((rc = hfc_raster_vertex_normals(&rm, n)) < 0) {
+    free(n);
+    goto fail;
+  }
+  *out = m;
+  *normals = n;
+  return 0;
+fail:
+  hfc_mesh_free(m);
+  hfc_mesh_free(t);
+  return rc;
+}
+
+int main(int argc, char **argv) {
+  int argi, rc = hfc_cli_parse(&TOOL, argc, argv, &argi);
+  if (rc) return hfc_cli_exit(&TOOL, rc);
+  if (!cmd.studio || !cmd.output || !cmd.frames) {
+    hfc_error_set(HFC_EINVAL, "--studio, --frames and -o OUT are required");
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
+  int64_t *frames = NULL;
+  size_t n_frames = 0;
+  rc = parse_frames(cmd.frames, &frames, &n_frames);
+  if (rc < 0) return hfc_cli_exit(&TOOL, rc);
+  if (hfc_path_template_fields(cmd.meshes) != 1) {
+    if (hfc_error_code() == HFC_OK)
+      hfc_error_set(HFC_EINVAL, "--meshes '%s': needs exactly one integer field (%%06d)",
+                    cmd.meshes);
+    free(frames);
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
+  hfc_colmap_model *model = NULL;
+  view *views = NULL;
+  size_t n_views = 0;
+  hfc_raster *r = NULL;
+  hfc_mesh *mesh = NULL;
+  float *normals = NULL;
+  hfc_image *img = NULL, *mask = NULL;
+  hfc_sh_lighting *light = NULL;
+  char path[4096], mpath[4096], tmp[4096];
+  HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, cmd.studio, "calib"), out);
+  HFC_CHECK_GOTO(rc, hfc_colmap_read(path, &model), out);
+  if (model->n_images == 0) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no images in the model", path);
+  HFC_NEW_ZEROED(views, model->n_images);
+  if (!views) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
+  for (size_t i = 0; i < model->n_images; i++) {
+    const hfc_colmap_image *im = &model->images[i];
+    view *v = &views[n_views];
+    for (size_t j = 0; j < n_views; j++)
+      if (views[j].camera_id == im->camera_id)
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
+                      "%s: images %s and %s share camera_id %u (one camera per image expected)",
+                      path, views[j].folder, im->name, im->camera_id);
+    long ci = hfc_colmap_find_camera(model, im->camera_id);
+    const hfc_camera *cam = &model->cameras[ci].cam;
+    hfc_intrinsics K;
+    double R[9];
+    snprintf(tmp, sizeof tmp, "%s: camera %u", path, im->camera_id);
+    HFC_CHECK_GOTO(rc, hfc_camera_get_intrinsics(cam, tmp, &K), out);
+    hfc_rot_quat_to_matrix(im->qvec, R);
+    HFC_CHECK_GOTO(rc, hfc_raster_camera_from_intrinsics(&K, R, im->tvec,
+                                                         HFC_RASTER_ZNEAR_DEFAULT, tmp, &v->cam),
+                   out);
+    v->camera_id = im->camera_id;
+    v->width = cam->width;
+    v->height = cam->height;
+    cam_folder(im->name, v->folder, sizeof v->folder);
+    if (!v->folder[0]) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: image name '%s' names no camera folder", path, im->name);
+    HFC_CHECK_GOTO(rc, hfc_lightfit_create(&v->fit), out);
+    n_views++;
+  }
+  hfc_render_albedo alb = {NULL, NULL, NULL, HFC_TEX_CLAMP};
+  for (size_t fi = 0; fi < n_frames; fi++) {
+    int64_t fr = frames[fi];
+    HFC_CHECK_GOTO(rc, hfc_path_format(tmp, sizeof tmp, cmd.meshes, &fr, 1), out);
+    if (tmp[0] == '/') {
+      snprintf(path, sizeof path, "%s", tmp);
+    } else {
+      HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, cmd.studio, tmp), out);
+    }
+    hfc_mesh_free(mesh);
+    free(normals);
+    mesh = NULL;
+    normals = NULL;
+    HFC_CHECK_GOTO(rc, load_mesh(path, &mesh, &normals), out);
+    hfc_raster_mesh rm = {mesh->n_vertices, mesh->positions, NULL, mesh->n_faces,
+                          mesh->face_vertices, normals, NULL, NULL};
+    alb.colors = mesh->colors;
+    char mesh_path[4096];
+    snprintf(mesh_path, sizeof mesh_path, "%s", path);
+    for (size_t vi = 0; vi < n_views; vi++) {
+      view *v = &views[vi];
+      char rel[512];
+      snprintf(rel, sizeof rel, "images/%s/%06lld.png", v->folder, (long long)fr);
+      HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, cmd.studio, rel), out);
+      snprintf(rel, sizeof rel, "%s/%s/%06lld.png", cmd.masks, v->folder, (long long)fr);
+      HFC_CHECK_GOTO(rc, hfc_path_join(mpath, sizeof mpath, cmd.studio, rel), out);
+      hfc_image_free(img);
+      hfc_image_free(mask);
+      img = mask = NULL;
+      HFC_CHECK_GOTO(rc, hfc_image_read(path, &img), out);
+      HFC_CHECK_GOTO(rc, hfc_image_read(mpath, &mask), out);
+      if (img->width != v->width || img->height != v->height)
+        HFC_FAIL_GOTO(rc, out, HFC_EMISMATCH, "%s: image is %dx%d, camera %u is %dx%d", path,
+                      img->width, img->height, v->camera_id, v->width, v->height);
+      if (img->channels < 3)
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: %d channels, expected RGB", path, img->channels);
+      HFC_CHECK_GOTO(rc, hfc_image_check_same_size(mask, mpath, img, path), out);
+      if (!r || hfc_raster_width(r) != v->width || hfc_raster_height(r) != v->height) {
+        hfc_raster_free(r);
+        r = NULL;
+        HFC_CHECK_GOTO(rc, hfc_raster_create(v->width, v->height, &r), out);
+      }
+      HFC_CHECK_GOTO(rc, hfc_raster_draw(r, &rm, &v->cam, mesh_path), out);
+      hfc_lightfit_view_opts vo;
+      vo.n_samples = cmd.samples;
+      vo.edge_margin = cmd.edge;
+      vo.seed = ((uint64_t)(uint32_t)cmd.seed << 32) ^ ((uint64_t)v->camera_id << 20) ^ (uint64_t)fr;
+      HFC_CHECK_GOTO(rc, hfc_lightfit_add_view(v->fit, r, &rm, &alb, img, mask, &vo, path, NULL),
+                     out);
+    }
+  }
+  HFC_CHECK_GOTO(rc, hfc_sh_lighting_create(n_views, &light), out);
+  hfc_lightfit_opts lo = hfc_lightfit_opts_default();
+  lo.iterations = cmd.iterations;
+  lo.huber_k = cmd.huber;
+  hfc_lightfit_stats *st = NULL;
+  HFC_NEW_ZEROED(st, n_views);
+  if (!st) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
+  for (size_t vi = 0; vi < n_views; vi++) {
+    snprintf(tmp, sizeof tmp, "camera %u (%s)", views[vi].camera_id, views[vi].folder);
+    light->camera_ids[vi] = views[vi].camera_id;
+    rc = hfc_lightfit_solve(views[vi].fit, &lo, tmp, light->coeffs + 27 * vi, &st[vi]);
+    if (rc < 0) {
+      free(st);
+      goto out;
+    }
+  }
+  rc = hfc_sh_lighting_write(cmd.output, light);
+  if (rc == 0)
+    for (size_t vi = 0; vi < n_views; vi++)
+      hfc_info("camera %u (%s): %zu samples, RMS residual %.4f %.4f %.4f", views[vi].camera_id,
+               views[vi].folder, st[vi].n_samples, st[vi].rms[0], st[vi].rms[1], st[vi].rms[2]);
+  free(st);
+out:
+  if (views)
+    for (size_t i = 0; i < n_views; i++) hfc_lightfit_free(views[i].fit);
+  free(views);
+  free(frames);
+  hfc_colmap_model_free(model);
+  hfc_raster_free(r);
+  hfc_mesh_free(mesh);
+  free(normals);
+  hfc_image_free(img);
+  hfc_image_free(mask);
+  hfc_sh_lighting_free(light);
+  return rc < 0 ? hfc_cli_fail(&TOOL) : 0;
+}
