@@ -128,6 +128,21 @@ int hfc_raster_mesh_check(const hfc_raster_mesh *m, const char *label) {
   return 0;
 }
 
+int hfc_raster_mesh_from_mesh(const hfc_mesh *m, const char *label, hfc_raster_mesh *out) {
+  memset(out, 0, sizeof *out);
+  for (size_t f = 0; f < m->n_faces; f++)
+    HFC_RETURN_ERROR_IF(hfc_mesh_face_size(m, f) != 3, HFC_EINVAL,
+                        "%s: face %zu has %u corners; triangulate the mesh first", label, f,
+                        hfc_mesh_face_size(m, f));
+  out->n_vertices = m->n_vertices;
+  out->positions = m->positions;
+  out->n_triangles = m->n_faces;
+  out->triangles = m->face_vertices;
+  out->normals = m->normals;
+  out->uvs = m->uvs;
+  return 0;
+}
+
 int hfc_raster_create(int width, int height, hfc_raster **out) {
   *out = NULL;
   HFC_RETURN_ERROR_IF(width < 1 || height < 1 || width > HFC_IMAGE_MAX_DIM ||

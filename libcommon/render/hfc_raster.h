@@ -31,6 +31,7 @@
 #include <stdint.h>
 
 #include "geom/hfc_camera.h"
+#include "geom/hfc_mesh.h"
 
 typedef struct hfc_raster hfc_raster;
 
@@ -66,6 +67,12 @@ typedef struct hfc_raster_mesh {
   const float *corner_uvs;   /* [6 n_triangles] UV per triangle corner (u0 v0 u1 v1 u2 v2);
                                 wins over uvs; or NULL */
 } hfc_raster_mesh;
+
+/* Borrows a triangle hfc_mesh (every face of 3 corners; hfc_mesh_triangulate first): positions,
+ * face_vertices as triangles, normals and per-vertex uvs when present. Per-corner texcoords are
+ * not converted (fill corner_uvs yourself). HFC_EINVAL naming label for a non-triangle face.
+ * *out borrows m's arrays: valid while m is. */
+int hfc_raster_mesh_from_mesh(const hfc_mesh *m, const char *label, hfc_raster_mesh *out);
 
 /* Checks counts, indices (< n_vertices) and that the positions are finite. label prefixes the
  * message ("gt/meshes/000003.ply: vertex 7 is not finite"). hfc_raster_draw calls it. */

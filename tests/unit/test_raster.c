@@ -97,6 +97,23 @@ static void test_quad_exact(void **state) {
         HFC_ASSERT_NEAR(uv[2 * p + 1], Y + 0.5, 1e-6);
       }
     }
+  /* texture albedo at a pixel = the texture at the analytic UV of the pixel's surface point */
+  hfc_image *tex;
+  HFC_ASSERT_OK(hfc_image_create(5, 3, 3, HFC_PIXEL_U8, &tex));
+  for (size_t i = 0; i < tex->stride * 3; i++) ((uint8_t *)tex->data)[i] = (uint8_t)(i * 37 % 251);
+  hfc_render_albedo ta = {NULL, NULL, tex, HFC_TEX_WRAP};
+  HFC_ASSERT_OK(hfc_render_albedo_check(&ta, &m, "quad"));
+  for (int y = 0; y < H; y += 3)
+    for (int x = 0; x < W; x += 3) {
+      size_t p = (size_t)y * W + x;
+      double al[3];
+      if (hfc_render_pixel_albedo(r, &m, &ta, p, al) != 0) continue;
+      double dx = (x + 0.5 - c.cx) / c.fx, dy = (y + 0.5 - c.cy) / c.fy, z = 2 / (1 - 0.3 * dx);
+      float want[4];
+      hfc_render_texture_sample(tex, z * dx + 0.5, z * dy + 0.5, HFC_TEX_WRAP, want);
+      for (int k = 0; k < 3; k++) HFC_ASSERT_NEAR(al[k], want[k], 2e-5);
+    }
+  hfc_image_free(tex);
   printf("quad: %d pixels, max |depth error| %.3g, max |barycentric error| %.3g\n", n_cov,
          worst_z, worst_b);
   assert_true(n_cov > 500);
@@ -502,11 +519,11 @@ static void test_speed_makehuman(void **state) {
   HFC_ASSERT_OK(hfc_mesh_triangulate(body, &tri));
   float lo[3], hi[3];
   HFC_ASSERT_OK(hfc_mesh_bounds(tri, lo, hi));
-  hfc_raster_mesh m = {0};
-  m.n_vertices = tri->n_vertices;
-  m.positions = tri->positions;
-  m.n_triangles = tri->n_faces;
-  m.triangles = tri->face_vertices;
+  hfc_raster_mesh m;
+  HFC_ASSERT_FAILS_WITH(hfc_raster_mesh_from_mesh(body, "base.obj", &m),
+                        "base.obj: face 0 has 4 corners");
+  HFC_ASSERT_OK(hfc_raster_mesh_from_mesh(tri, "base.obj", &m));
+  assert_true(m.positions == tri->positions && m.triangles == tri->face_vertices);
   float *nrm = malloc(3 * tri->n_vertices * sizeof(float));
   HFC_ASSERT_OK(hfc_raster_vertex_normals(&m, nrm));
   m.normals = nrm;
