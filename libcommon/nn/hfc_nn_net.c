@@ -204,6 +204,9 @@ hfc_nn_param *hfc_nn_net_find_param(hfc_nn_net *net, const char *name) {
     if (strcmp(net->params[i].name, name) == 0) return &net->params[i];
   return NULL;
 }
+const hfc_nn_tensor *hfc_nn_net_output_shape(const hfc_nn_net *net) {
+  return net->n_nodes ? &net->nodes[out_node(net)].shape1 : &net->in_shape1;
+}
 int hfc_nn_net_n_layers(const hfc_nn_net *net) { return net->n_nodes; }
 const hfc_nn_arena *hfc_nn_net_arena(const hfc_nn_net *net) { return net->arena; }
 

@@ -69,6 +69,8 @@ hfc_nn_param *hfc_nn_net_param(hfc_nn_net *net, int i);
 hfc_nn_param *hfc_nn_net_find_param(hfc_nn_net *net, const char *name); /* NULL if absent */
 /* The value called name after a forward (borrowed; NULL when unknown or not computed). */
 const hfc_nn_tensor *hfc_nn_net_value(const hfc_nn_net *net, const char *name);
+/* The output's shape at batch 1 (data NULL; borrowed), known right after building. */
+const hfc_nn_tensor *hfc_nn_net_output_shape(const hfc_nn_net *net);
 /* Number of layers, and the activation arena (for memory figures and tests). */
 int hfc_nn_net_n_layers(const hfc_nn_net *net);
 const hfc_nn_arena *hfc_nn_net_arena(const hfc_nn_net *net);
