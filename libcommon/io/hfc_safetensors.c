@@ -475,6 +475,9 @@ int hfc_safetensors_parse(const void *data, size_t n, const char *label, hfc_saf
     for (const cJSON *c = root->child; c; c = c->next) {
       if (c == meta) continue;
       hfc_st_entry e = {0};
+      /* cJSON decodes "\u0000" (and a malformed \u escape) to NUL, which ends the name. */
+      if (!c->string[0])
+        HFC_FAIL_GOTO(rc, out_, HFC_EFORMAT, "%s: a tensor has an empty name", label);
       HFC_CHECK_GOTO(rc, parse_tensor(c, label, &e, &spans[k]), out_);
       f->names[k] = hfc_strdup(c->string);
       if (!f->names[k]) HFC_FAIL_GOTO(rc, out_, HFC_ENOMEM, "%s: out of memory", label);

@@ -234,6 +234,7 @@ static void test_reject_corrupt(void **state) {
   expect_reject("{\"__metadata__\":{\"k\":1}}", 0, "not a string");
   expect_reject("{\"__metadata__\":{\"k\":\"a\",\"k\":\"b\"}}", 0, "\"k\" appears twice");
   expect_reject("{\"a\":[1,2]}", 0, "not a JSON object");
+  expect_reject("{\"\\u0000x\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", 4, "empty name");
   expect_reject("{\"a\":{\"shape\":[1],\"data_offsets\":[0,4]}}", 4, "no \"dtype\"");
   expect_reject("{\"\xff\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", 4, "UTF-8");
   expect_reject("{\"a\":{\"dtype\":\"F32\",\"shape\":[1,1,1,1,1,1,1,1,1],\"data_offsets\":[0,4]}}", 4, "9 dimensions");
