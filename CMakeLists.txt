@@ -75,6 +75,8 @@ find_package(OpenMP REQUIRED COMPONENTS C CXX)
 find_package(OpenImageIO CONFIG REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(cJSON CONFIG REQUIRED)
+# Optional: data-parallel training (libcommon/nn/hfc_nn_dist.c is a stub without it).
+find_package(MPI COMPONENTS C)
 
 enable_testing()
 add_subdirectory(libcommon)

@@ -22,3 +22,9 @@ target_include_directories(hfc_common PRIVATE ${OpenCV_INCLUDE_DIRS})
 # default handlers in place, and they print to stderr on corrupt files.
 find_package(PNG REQUIRED)
 target_link_libraries(hfc_common PRIVATE PNG::PNG)
+# MPI for nn/hfc_nn_dist.c only (data-parallel training); without it that file builds a stub.
+if(MPI_C_FOUND)
+  target_link_libraries(hfc_common PRIVATE MPI::MPI_C)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/nn/hfc_nn_dist.c APPEND PROPERTY
+    COMPILE_DEFINITIONS HFC_HAVE_MPI=1)
+endif()

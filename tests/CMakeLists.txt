@@ -40,3 +40,14 @@ if(HFC_ENABLE_FUZZ)
     endif()
   endforeach()
 endif()
+
+# Data-parallel MPI check (label mpi): a program run by tests/mpi/run_mpi_dist.sh under mpirun
+# with 1 and 2 processes. Built always; skips (77) without mpirun or without MPI in the build.
+add_executable(mpi_dist_train mpi/mpi_dist_train.c)
+target_link_libraries(mpi_dist_train PRIVATE hfc_common)
+target_compile_options(mpi_dist_train PRIVATE ${HFC_WARN_FLAGS})
+set_target_properties(mpi_dist_train PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+add_test(NAME mpi.dist_train COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_mpi_dist.sh
+         $<TARGET_FILE:mpi_dist_train>)
+set_tests_properties(mpi.dist_train PROPERTIES LABELS "mpi" SKIP_RETURN_CODE 77
+  ENVIRONMENT "HFC_TEST_TMP=${CMAKE_BINARY_DIR}/tests/tmp")
