@@ -197,14 +197,15 @@ static void step_sgd(const hfc_nn_optim_opts *op, float *restrict p, const float
 }
 
 static void step_adam(const hfc_nn_optim_opts *op, float *restrict p, const float *restrict g,
-                      float *restrict m, float *restrict v, size_t n, double lr, float wd,
+                      float *restrict m, float *restrict v, size_t n, double lr, double wd_d,
                       int64_t t) {
+  const float wd = (float)wd_d;
   const float b1 = (float)op->beta1, b2 = (float)op->beta2;
   const float omb1 = (float)(1.0 - op->beta1), omb2 = (float)(1.0 - op->beta2);
   const double bc1 = 1.0 - pow(op->beta1, (double)t), bc2 = 1.0 - pow(op->beta2, (double)t);
   const float step_size = (float)(lr / bc1), bc2_sqrt = (float)sqrt(bc2), eps = (float)op->eps;
   const int decoupled = op->kind == HFC_NN_ADAMW;
-  const float decay = (float)(1.0 - lr * (double)wd);
+  const float decay = (float)(1.0 - lr * wd_d); /* Python doubles in PyTorch */
 #pragma omp parallel for schedule(static) if (n > 65536)
   for (size_t i = 0; i < n; i++) {
     float d = g[i];
@@ -214,15 +215,16 @@ static void step_adam(const hfc_nn_optim_opts *op, float *restrict p, const floa
       d = d + wd * p[i];
     }
     m[i] = m[i] * b1 + omb1 * d;
-    v[i] = v[i] * b2 + omb2 * (d * d);
+    v[i] = v[i] * b2 + omb2 * d * d; /* addcmul_: self + value * t1 * t2, left to right */
     float denom = sqrtf(v[i]) / bc2_sqrt + eps;
-    p[i] = p[i] + (-step_size) * (m[i] / denom);
+    p[i] = p[i] + (-step_size) * m[i] / denom; /* addcdiv_: self + value * t1 / t2 */
   }
 }
 
 static void step_adamax(const hfc_nn_optim_opts *op, float *restrict p, const float *restrict g,
-                        float *restrict m, float *restrict u, size_t n, double lr, float wd,
+                        float *restrict m, float *restrict u, size_t n, double lr, double wd_d,
                         int64_t t) {
+  const float wd = (float)wd_d;
   const float b1 = (float)op->beta1, b2 = (float)op->beta2, omb1 = (float)(1.0 - op->beta1);
   const float eps = (float)op->eps;
   const float clr = (float)(lr / (1.0 - pow(op->beta1, (double)t)));
@@ -232,7 +234,7 @@ static void step_adamax(const hfc_nn_optim_opts *op, float *restrict p, const fl
     m[i] = m[i] * b1 + omb1 * d;
     float a = u[i] * b2, c = fabsf(d) + eps;
     u[i] = a > c ? a : c;
-    p[i] = p[i] + (-clr) * (m[i] / u[i]);
+    p[i] = p[i] + (-clr) * m[i] / u[i];
   }
 }
 
@@ -242,9 +244,9 @@ int hfc_nn_optim_step(hfc_nn_optim *o, double lr) {
   for (size_t i = 0; i < o->n_params; i++) {
     const hfc_nn_param *q = &o->params[i];
     double plr = lr * (double)q->lr_mult;
-    float wd = q->weight_decay ? (float)o->opts.weight_decay : 0.0f;
+    double wd = q->weight_decay ? o->opts.weight_decay : 0.0;
     switch (o->opts.kind) {
-      case HFC_NN_SGD: step_sgd(&o->opts, q->p, q->g, o->buf0[i], q->n, (float)plr, wd, t == 1); break;
+      case HFC_NN_SGD: step_sgd(&o->opts, q->p, q->g, o->buf0[i], q->n, (float)plr, (float)wd, t == 1); break;
       case HFC_NN_ADAM:
       case HFC_NN_ADAMW: step_adam(&o->opts, q->p, q->g, o->buf0[i], o->buf1[i], q->n, plr, wd, t); break;
       case HFC_NN_ADAMAX: step_adamax(&o->opts, q->p, q->g, o->buf0[i], o->buf1[i], q->n, plr, wd, t); break;

@@ -12,8 +12,10 @@
  *   Adamax: d = g + wd p;  m = beta1 m + (1 - beta1) d;  u = max(beta2 u, |d| + eps)
  *           p -= (lr / (1 - beta1^t)) * m / u
  *
- * Arithmetic per element is float32 as in PyTorch; the bias corrections and step sizes are
- * computed in double and rounded once, as PyTorch's Python scalars are. Updates are
+ * Arithmetic per element is float32 as in PyTorch, in ATen's operation order (mul_ then
+ * add_(x, alpha) = self + alpha x; addcmul_ = self + value * t1 * t2 and addcdiv_ =
+ * self + value * t1 / t2, left to right); the bias corrections, step sizes and AdamW's
+ * 1 - lr wd are computed in double and rounded once, as PyTorch's Python scalars are. Updates are
  * element-wise, so results do not depend on the thread count. */
 #ifndef HFC_NN_OPTIM_H
 #define HFC_NN_OPTIM_H
