@@ -13,7 +13,7 @@
 #define N_HYPER 8
 #define STATE_PREFIX "optimizer."
 
-static void param_shape(const hfc_nn_param *p, hfc_st_entry *e) {
+static void param_shape(const hfc_nn_optim_param *p, hfc_st_entry *e) {
   if (p->n_dims > 0) {
     e->n_dims = p->n_dims;
     memcpy(e->shape, p->shape, sizeof(int64_t) * (size_t)p->n_dims);
@@ -32,7 +32,7 @@ static const char *const k_hyper_keys[N_HYPER] = {"hfc.lr",        "hfc.weight_d
                                                   "hfc.dampening", "hfc.beta1",        "hfc.beta2",
                                                   "hfc.eps",       "hfc.nesterov"};
 
-int hfc_nn_ckpt_save(const char *path, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_ckpt_save(const char *path, const hfc_nn_optim_param *params, size_t n_params,
                      const hfc_nn_optim *opt, const hfc_st_meta *extra, size_t n_extra) {
   int rc = 0;
   hfc_nn_optim *o = (hfc_nn_optim *)opt; /* state_at hands out writable pointers; we only read */
@@ -114,7 +114,7 @@ static int meta_double(const hfc_safetensors_file *f, const char *path, const ch
 
 /* The entry for a tensor of the param's shape, or an error naming path. */
 static int expect_tensor(const hfc_safetensors_file *f, const char *path, const char *name,
-                         const hfc_nn_param *p, const hfc_st_entry **out) {
+                         const hfc_nn_optim_param *p, const hfc_st_entry **out) {
   const hfc_st_entry *t = hfc_safetensors_find(f, name);
   HFC_RETURN_ERROR_IF(!t, HFC_EFORMAT, "%s: checkpoint has no tensor \"%s\"", path, name);
   HFC_RETURN_ERROR_IF(t->dtype != HFC_ST_F32, HFC_EFORMAT, "%s: tensor \"%s\" is %s, not F32", path,
@@ -129,7 +129,7 @@ static int expect_tensor(const hfc_safetensors_file *f, const char *path, const 
   return 0;
 }
 
-int hfc_nn_ckpt_load(const char *path, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_ckpt_load(const char *path, const hfc_nn_optim_param *params, size_t n_params,
                      hfc_nn_optim *opt, hfc_safetensors_file **file_out) {
   int rc = 0;
   hfc_safetensors_file *f = NULL;

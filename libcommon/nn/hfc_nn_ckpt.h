@@ -23,7 +23,7 @@
 
 /* Writes atomically. opt may be NULL (weights only, no hfc.* optimiser keys but hfc.step 0).
  * params are usually the optimiser's own list. extra (n_extra pairs) is borrowed. */
-int hfc_nn_ckpt_save(const char *path, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_ckpt_save(const char *path, const hfc_nn_optim_param *params, size_t n_params,
                      const hfc_nn_optim *opt, const hfc_st_meta *extra, size_t n_extra);
 
 /* Reads path and copies every parameter (the shapes must match, HFC_EMISMATCH otherwise) and,
@@ -31,7 +31,7 @@ int hfc_nn_ckpt_save(const char *path, const hfc_nn_param *params, size_t n_para
  * Everything is checked before anything is written, so on failure params and opt are untouched.
  * file_out (may be NULL) receives the parsed file, for the caller's metadata: caller frees with
  * hfc_safetensors_free. Tensors in the file that nobody asked for are ignored. */
-int hfc_nn_ckpt_load(const char *path, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_ckpt_load(const char *path, const hfc_nn_optim_param *params, size_t n_params,
                      hfc_nn_optim *opt, hfc_safetensors_file **file_out);
 
 #endif

@@ -72,7 +72,7 @@ void hfc_nn_dist_finalize(hfc_nn_dist *d) {
 int hfc_nn_dist_rank(const hfc_nn_dist *d) { return d->rank; }
 int hfc_nn_dist_size(const hfc_nn_dist *d) { return d->size; }
 
-static int check_sizes(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params) {
+static int check_sizes(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params) {
   unsigned long long mine[2] = {n_params, 0}, lo[2], hi[2];
   for (size_t i = 0; i < n_params; i++) mine[1] += params[i].n;
   int err = MPI_Allreduce(mine, lo, 2, MPI_UNSIGNED_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
@@ -85,7 +85,7 @@ static int check_sizes(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_para
 }
 
 /* Walks the parameters as one flat array in chunks: fill send, exchange, scatter back. */
-int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params,
                                 double scale) {
   HFC_FORWARD_IF_ERROR(check_sizes(d, params, n_params));
   size_t pi = 0, off = 0; /* read cursor */
@@ -127,7 +127,7 @@ int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_param *params, size
   return 0;
 }
 
-int hfc_nn_dist_broadcast_params(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params) {
+int hfc_nn_dist_broadcast_params(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params) {
   HFC_FORWARD_IF_ERROR(check_sizes(d, params, n_params));
   for (size_t i = 0; i < n_params; i++)
     for (size_t off = 0; off < params[i].n; off += CHUNK) {
@@ -181,11 +181,11 @@ int hfc_nn_dist_init(int *argc, char ***argv, hfc_nn_dist **out) {
 void hfc_nn_dist_finalize(hfc_nn_dist *d) { free(d); }
 int hfc_nn_dist_rank(const hfc_nn_dist *d) { return 0; }
 int hfc_nn_dist_size(const hfc_nn_dist *d) { return 1; }
-int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params,
                                 double scale) {
   return NO_MPI();
 }
-int hfc_nn_dist_broadcast_params(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params) {
+int hfc_nn_dist_broadcast_params(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params) {
   return NO_MPI();
 }
 int hfc_nn_dist_sum(hfc_nn_dist *d, double *vals, size_t n) { return NO_MPI(); }

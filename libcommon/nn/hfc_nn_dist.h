@@ -35,10 +35,10 @@ int hfc_nn_dist_size(const hfc_nn_dist *d);
  * ranks. With per-rank gradients of a mean over the rank's samples, scale = 1 / size gives the
  * global mean when the shares are equal; with sums divided by the global batch size, scale = 1.
  * All ranks must pass the same parameter list (sizes are checked: HFC_EMISMATCH). */
-int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_dist_allreduce_grads(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params,
                                 double scale);
 /* Copies rank 0's parameter values to every rank (start of training). */
-int hfc_nn_dist_broadcast_params(hfc_nn_dist *d, const hfc_nn_param *params, size_t n_params);
+int hfc_nn_dist_broadcast_params(hfc_nn_dist *d, const hfc_nn_optim_param *params, size_t n_params);
 /* vals[i] = sum over ranks in rank order (losses, counts); identical on all ranks. */
 int hfc_nn_dist_sum(hfc_nn_dist *d, double *vals, size_t n);
 int hfc_nn_dist_barrier(hfc_nn_dist *d);

@@ -18,7 +18,7 @@ typedef struct {
 
 struct hfc_nn_optim {
   hfc_nn_optim_opts opts;
-  hfc_nn_param *params;
+  hfc_nn_optim_param *params;
   size_t n_params;
   int64_t step;
   /* Per parameter: buf0 (momentum_buffer / exp_avg), buf1 (exp_avg_sq / exp_inf), or NULL. */
@@ -27,8 +27,8 @@ struct hfc_nn_optim {
   size_t n_states;
 };
 
-hfc_nn_param hfc_nn_param_make(const char *name, float *p, float *g, size_t n) {
-  hfc_nn_param q;
+hfc_nn_optim_param hfc_nn_optim_param_make(const char *name, float *p, float *g, size_t n) {
+  hfc_nn_optim_param q;
   memset(&q, 0, sizeof q);
   q.name = name;
   q.p = p;
@@ -104,7 +104,7 @@ void hfc_nn_optim_free(hfc_nn_optim *o) {
 }
 
 static int add_state(hfc_nn_optim *o, size_t pi, const char *suffix, float **slot) {
-  const hfc_nn_param *p = &o->params[pi];
+  const hfc_nn_optim_param *p = &o->params[pi];
   state_arr *s = &o->states[o->n_states];
   size_t len = strlen(p->name) + strlen(suffix) + 2;
   s->name = hfc_malloc_array(len, 1);
@@ -126,7 +126,7 @@ static int cmp_str(const void *a, const void *b) {
   return strcmp(*(const char *const *)a, *(const char *const *)b);
 }
 
-int hfc_nn_optim_create(const hfc_nn_optim_opts *opts, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_optim_create(const hfc_nn_optim_opts *opts, const hfc_nn_optim_param *params, size_t n_params,
                         hfc_nn_optim **out) {
   int rc = 0;
   hfc_nn_optim *o = NULL;
@@ -242,7 +242,7 @@ int hfc_nn_optim_step(hfc_nn_optim *o, double lr) {
   HFC_RETURN_ERROR_IF(!(lr >= 0) || !isfinite(lr), HFC_EINVAL, "optimiser: lr %g must be >= 0", lr);
   int64_t t = o->step + 1;
   for (size_t i = 0; i < o->n_params; i++) {
-    const hfc_nn_param *q = &o->params[i];
+    const hfc_nn_optim_param *q = &o->params[i];
     double plr = lr * (double)q->lr_mult;
     double wd = q->weight_decay ? o->opts.weight_decay : 0.0;
     switch (o->opts.kind) {
@@ -306,7 +306,7 @@ double hfc_nn_lr_at(const hfc_nn_lr_schedule *s, int64_t t) {
   return lr;
 }
 
-int hfc_nn_clip_grad_norm(const hfc_nn_param *params, size_t n_params, double max_norm,
+int hfc_nn_clip_grad_norm(const hfc_nn_optim_param *params, size_t n_params, double max_norm,
                           double *total_norm) {
   double ss = 0;
   for (size_t i = 0; i < n_params; i++) {
@@ -327,7 +327,7 @@ int hfc_nn_clip_grad_norm(const hfc_nn_param *params, size_t n_params, double ma
   return 0;
 }
 
-void hfc_nn_clip_grad_value(const hfc_nn_param *params, size_t n_params, float clip) {
+void hfc_nn_clip_grad_value(const hfc_nn_optim_param *params, size_t n_params, float clip) {
   for (size_t i = 0; i < n_params; i++)
     for (size_t k = 0; k < params[i].n; k++) {
       float *g = &params[i].g[k];

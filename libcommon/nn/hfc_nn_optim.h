@@ -23,25 +23,25 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define HFC_NN_MAX_DIMS 8
+#define HFC_NN_OPTIM_MAX_DIMS 8
 
 /* One parameter tensor, all borrowed: p (updated in place) and g hold n floats, valid for the
  * optimiser's lifetime. name (PyTorch-style, "layer1.0.conv1.weight") names the state arrays and
  * checkpoint tensors. shape is only for files (n_dims == 0: saved as [n]). lr_mult scales the
  * learning rate of this tensor; weight_decay == 0 exempts it from decay (biases, norms). */
-typedef struct hfc_nn_param {
+typedef struct hfc_nn_optim_param {
   const char *name;
   float *p;
   float *g;
   size_t n;
   int n_dims;
-  int64_t shape[HFC_NN_MAX_DIMS];
+  int64_t shape[HFC_NN_OPTIM_MAX_DIMS];
   float lr_mult;
   int weight_decay;
-} hfc_nn_param;
+} hfc_nn_optim_param;
 
 /* A tensor with lr_mult 1 and decay on; shape [n]. */
-hfc_nn_param hfc_nn_param_make(const char *name, float *p, float *g, size_t n);
+hfc_nn_optim_param hfc_nn_optim_param_make(const char *name, float *p, float *g, size_t n);
 
 typedef enum hfc_nn_optim_kind {
   HFC_NN_SGD,
@@ -74,7 +74,7 @@ typedef struct hfc_nn_optim hfc_nn_optim;
 
 /* Copies opts and the parameter list (the arrays stay borrowed) and allocates zeroed state.
  * Names must be unique. *out is owned by the caller: hfc_nn_optim_free. */
-int hfc_nn_optim_create(const hfc_nn_optim_opts *opts, const hfc_nn_param *params, size_t n_params,
+int hfc_nn_optim_create(const hfc_nn_optim_opts *opts, const hfc_nn_optim_param *params, size_t n_params,
                         hfc_nn_optim **out);
 void hfc_nn_optim_free(hfc_nn_optim *o); /* NULL is a no-op */
 
@@ -128,9 +128,9 @@ double hfc_nn_lr_at(const hfc_nn_lr_schedule *s, int64_t t);
 /* torch.nn.utils.clip_grad_norm_ (norm_type 2): total = sqrt(sum of all g^2) (accumulated in
  * double, in parameter order), then every g *= min(1, max_norm / (total + 1e-6)). *total_norm
  * (may be NULL) gets the norm before clipping. Non-finite norm: HFC_ERANGE, gradients untouched. */
-int hfc_nn_clip_grad_norm(const hfc_nn_param *params, size_t n_params, double max_norm,
+int hfc_nn_clip_grad_norm(const hfc_nn_optim_param *params, size_t n_params, double max_norm,
                           double *total_norm);
 /* torch.nn.utils.clip_grad_value_: every g clamped to [-clip, clip]. */
-void hfc_nn_clip_grad_value(const hfc_nn_param *params, size_t n_params, float clip);
+void hfc_nn_clip_grad_value(const hfc_nn_optim_param *params, size_t n_params, float clip);
 
 #endif

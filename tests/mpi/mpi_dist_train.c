@@ -121,9 +121,9 @@ int main(int argc, char **argv) {
   hfc_nn_fill_uniform(m.b1, HID, -1 / sqrt(IN), 1 / sqrt(IN), 1, hfc_nn_stream_of("fc1.bias"));
   hfc_nn_fill_uniform(m.b2, OUT, -1 / sqrt(HID), 1 / sqrt(HID), 1, hfc_nn_stream_of("fc2.bias"));
   if (rank != 0) memset(m.w1, 0, sizeof m.w1); /* prove that the broadcast happens */
-  hfc_nn_param prm[4] = {
-      hfc_nn_param_make("fc1.weight", m.w1, m.g1, HID * IN), hfc_nn_param_make("fc1.bias", m.b1, m.gb1, HID),
-      hfc_nn_param_make("fc2.weight", m.w2, m.g2, OUT * HID), hfc_nn_param_make("fc2.bias", m.b2, m.gb2, OUT)};
+  hfc_nn_optim_param prm[4] = {
+      hfc_nn_optim_param_make("fc1.weight", m.w1, m.g1, HID * IN), hfc_nn_optim_param_make("fc1.bias", m.b1, m.gb1, HID),
+      hfc_nn_optim_param_make("fc2.weight", m.w2, m.g2, OUT * HID), hfc_nn_optim_param_make("fc2.bias", m.b2, m.gb2, OUT)};
   prm[0].n_dims = prm[2].n_dims = 2;
   prm[0].shape[0] = HID;
   prm[0].shape[1] = IN;

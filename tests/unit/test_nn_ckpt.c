@@ -16,7 +16,7 @@ enum { IN = 5, OUT = 3, BATCH = 16 };
 
 typedef struct {
   float w[OUT * IN], b[OUT], gw[OUT * IN], gb[OUT];
-  hfc_nn_param prm[2];
+  hfc_nn_optim_param prm[2];
   hfc_nn_optim *opt;
 } model;
 
@@ -24,11 +24,11 @@ static void model_init(model *m, hfc_nn_optim_kind kind) {
   memset(m, 0, sizeof *m);
   HFC_ASSERT_OK(hfc_nn_init_kaiming_uniform(m->w, (int64_t[]){OUT, IN}, 2, sqrt(5.0), 0,
                                             HFC_NN_GAIN_LEAKY_RELU, 11, hfc_nn_stream_of("fc.weight")));
-  m->prm[0] = hfc_nn_param_make("fc.weight", m->w, m->gw, OUT * IN);
+  m->prm[0] = hfc_nn_optim_param_make("fc.weight", m->w, m->gw, OUT * IN);
   m->prm[0].n_dims = 2;
   m->prm[0].shape[0] = OUT;
   m->prm[0].shape[1] = IN;
-  m->prm[1] = hfc_nn_param_make("fc.bias", m->b, m->gb, OUT);
+  m->prm[1] = hfc_nn_optim_param_make("fc.bias", m->b, m->gb, OUT);
   m->prm[1].weight_decay = 0;
   hfc_nn_optim_opts o = hfc_nn_optim_defaults(kind);
   o.lr = 0.05;

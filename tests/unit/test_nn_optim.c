@@ -13,7 +13,7 @@
 /* Minimises p^2 (g = 2p) for n_steps from p = 1; returns p after each step in out. */
 static void run_scalar(hfc_nn_optim_opts o, int n_steps, double *out) {
   float p = 1, g = 0;
-  hfc_nn_param prm = hfc_nn_param_make("p", &p, &g, 1);
+  hfc_nn_optim_param prm = hfc_nn_optim_param_make("p", &p, &g, 1);
   hfc_nn_optim *opt;
   HFC_ASSERT_OK(hfc_nn_optim_create(&o, &prm, 1, &opt));
   for (int s = 0; s < n_steps; s++) {
@@ -121,7 +121,7 @@ static void test_vs_reference(void **state) {
     for (int i = 0; i < N; i++) rs[i].p = p1[i] = (float)(hfc_test_rng_uniform(&rng) * 2 - 1);
     for (int i = 0; i < 2; i++) rs[N + i].p = p2[i] = (float)(hfc_test_rng_uniform(&rng) * 2 - 1);
     for (int i = 0; i < N + 2; i++) rs[i].m = rs[i].v = 0;
-    hfc_nn_param prm[2] = {hfc_nn_param_make("w", p1, g1, N), hfc_nn_param_make("b", p2, g2, 2)};
+    hfc_nn_optim_param prm[2] = {hfc_nn_optim_param_make("w", p1, g1, N), hfc_nn_optim_param_make("b", p2, g2, 2)};
     prm[1].lr_mult = 2.0f; /* bias: double rate, no decay */
     prm[1].weight_decay = 0;
     hfc_nn_optim *opt;
@@ -158,7 +158,7 @@ static void test_converges(void **state) {
     o.weight_decay = 0;
     o.lr = kinds[k] == HFC_NN_SGD ? 0.04 : 0.02;
     o.momentum = 0.9;
-    hfc_nn_param prm = hfc_nn_param_make("x", x, g, N);
+    hfc_nn_optim_param prm = hfc_nn_optim_param_make("x", x, g, N);
     hfc_nn_optim *opt;
     HFC_ASSERT_OK(hfc_nn_optim_create(&o, &prm, 1, &opt));
     hfc_nn_lr_schedule sch = {HFC_NN_LR_COSINE, o.lr, 0, 0, 3000, 0, 50, 0.1};
@@ -176,7 +176,7 @@ static void test_converges(void **state) {
   float p[2] = {-1.5f, 2.0f}, g[2];
   hfc_nn_optim_opts o = hfc_nn_optim_defaults(HFC_NN_ADAM);
   o.lr = 0.02;
-  hfc_nn_param prm = hfc_nn_param_make("xy", p, g, 2);
+  hfc_nn_optim_param prm = hfc_nn_optim_param_make("xy", p, g, 2);
   hfc_nn_optim *opt;
   HFC_ASSERT_OK(hfc_nn_optim_create(&o, &prm, 1, &opt));
   hfc_nn_lr_schedule sch = {HFC_NN_LR_COSINE, 0.02, 0, 0, 20000, 1e-4, 0, 1};
@@ -214,7 +214,7 @@ static void test_schedules(void **state) {
 static void test_clipping(void **state) {
   (void)state;
   float p[4] = {0}, g1[2] = {3, 0}, g2[2] = {0, 4};
-  hfc_nn_param prm[2] = {hfc_nn_param_make("a", p, g1, 2), hfc_nn_param_make("b", p + 2, g2, 2)};
+  hfc_nn_optim_param prm[2] = {hfc_nn_optim_param_make("a", p, g1, 2), hfc_nn_optim_param_make("b", p + 2, g2, 2)};
   double norm;
   HFC_ASSERT_OK(hfc_nn_clip_grad_norm(prm, 2, 10.0, &norm));
   HFC_ASSERT_NEAR(norm, 5.0, 1e-12);
@@ -234,7 +234,7 @@ static void test_clipping(void **state) {
 static void test_state_and_errors(void **state) {
   (void)state;
   float p[3] = {0}, g[3] = {0};
-  hfc_nn_param prm[2] = {hfc_nn_param_make("fc.weight", p, g, 2), hfc_nn_param_make("fc.bias", p + 2, g + 2, 1)};
+  hfc_nn_optim_param prm[2] = {hfc_nn_optim_param_make("fc.weight", p, g, 2), hfc_nn_optim_param_make("fc.bias", p + 2, g + 2, 1)};
   hfc_nn_optim_opts o = hfc_nn_optim_defaults(HFC_NN_ADAMAX);
   hfc_nn_optim *opt;
   HFC_ASSERT_OK(hfc_nn_optim_create(&o, prm, 2, &opt));
