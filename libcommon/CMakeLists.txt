@@ -39,3 +39,9 @@ if(HFC_DNNL_INCLUDE_DIR AND HFC_DNNL_LIBRARY)
 else()
   message(STATUS "hifecap: oneDNN not found: convolutions use the im2col + BLAS reference")
 endif()
+# MPI for nn/hfc_nn_dist.c only (data-parallel training); without it that file builds a stub.
+if(MPI_C_FOUND)
+  target_link_libraries(hfc_common PRIVATE MPI::MPI_C)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/nn/hfc_nn_dist.c APPEND PROPERTY
+    COMPILE_DEFINITIONS HFC_HAVE_MPI=1)
+endif()
