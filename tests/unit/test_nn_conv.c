@@ -140,7 +140,10 @@ static void test_shape_check(void **state) {
   HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&s), "stride_h");
   s = mk(1, 3, 7, 5, 4, 3, 3, 1, 1, -1, 0, 1, 1, 1);
   HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&s), "pad_h");
-  assert_ptr_equal(hfc_nn_conv_backend_default(), &hfc_nn_conv_backend_ref);
+  /* oneDNN when this build has it, else the reference. */
+  const hfc_nn_conv_backend *dnnl = hfc_nn_conv_backend_find("dnnl");
+  assert_ptr_equal(hfc_nn_conv_backend_default(), dnnl ? dnnl : &hfc_nn_conv_backend_ref);
+  assert_ptr_equal(hfc_nn_conv_backend_find("ref"), &hfc_nn_conv_backend_ref);
   assert_null(hfc_nn_conv_backend_find("nope"));
 }
 
