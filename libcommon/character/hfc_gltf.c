@@ -788,7 +788,25 @@ typedef struct reader {
   size_t glb_bin_n;
   int ours; /* asset.extras.hifecap present */
   const cJSON *hx;
+  /* cJSON arrays are linked lists: index them once (borrowed items; arrays freed at the end). */
+  const cJSON **node_at, **acc_at, **view_at;
+  size_t total_bytes; /* all buffers together, bounds counts of accessors without data */
 } reader;
+
+/* The largest skin we accept: name checks are quadratic, and real rigs have < 1000 joints. */
+#define MAX_JOINTS 16384
+
+static int index_array(const cJSON *arr, const cJSON ***out) {
+  size_t n = arr && cJSON_IsArray(arr) ? (size_t)cJSON_GetArraySize(arr) : 0;
+  *out = hfc_malloc_array(n ? n : 1, sizeof **out);
+  if (!*out) return HFC_ENOMEM;
+  size_t i = 0;
+  const cJSON *v;
+  if (n) {
+    cJSON_ArrayForEach(v, arr) { (*out)[i++] = v; }
+  }
+  return HFC_OK;
+}
 
 static size_t jcount(const cJSON *arr) {
   return cJSON_IsArray(arr) ? (size_t)cJSON_GetArraySize(arr) : 0;
@@ -955,6 +973,7 @@ static int load_buffers(reader *r) {
                         "%s: buffer %zu has %zu bytes, less than its byteLength %zu", r->label, i,
                         g->n, len);
     g->n = len;
+    r->total_bytes += len;
     i++;
   }
   return HFC_OK;
@@ -965,7 +984,7 @@ static int view_bytes(const reader *r, size_t v, const uint8_t **p, size_t *n, s
   size_t nv = jcount(r->views);
   HFC_RETURN_ERROR_IF(v >= nv, HFC_ERANGE, "%s: bufferView %zu out of range (%zu)", r->label, v,
                       nv);
-  const cJSON *o = cJSON_GetArrayItem(r->views, (int)v);
+  const cJSON *o = r->view_at[v];
   size_t buf, off, len, st;
   HFC_FORWARD_IF_ERROR(jindex(r, o, "buffer", r->n_buffers, &buf, "bufferView", v));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "byteOffset", 0, &off, "bufferView", v));
@@ -1059,7 +1078,7 @@ static int acc_read(const reader *r, size_t a, int want, double **out, size_t *c
   size_t na = jcount(r->accessors);
   HFC_RETURN_ERROR_IF(a >= na, HFC_ERANGE, "%s: accessor %zu out of range (%zu)", r->label, a,
                       na);
-  const cJSON *o = cJSON_GetArrayItem(r->accessors, (int)a);
+  const cJSON *o = r->acc_at[a];
   size_t n, off, ctz;
   HFC_FORWARD_IF_ERROR(jsize(r, o, "count", 0, &n, "accessor", a));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "byteOffset", 0, &off, "accessor", a));
@@ -1074,8 +1093,9 @@ static int acc_read(const reader *r, size_t a, int want, double **out, size_t *c
   HFC_RETURN_ERROR_IF(want && nc != want, HFC_EFORMAT,
                       "%s: accessor %zu has %d components, expected %d", r->label, a, nc, want);
   int norm = cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(o, "normalized"));
-  HFC_RETURN_ERROR_IF(n > HFC_ALLOC_LIMIT / 8 / (size_t)nc, HFC_ERANGE,
-                      "%s: accessor %zu: count %zu too large", r->label, a, n);
+  HFC_RETURN_ERROR_IF(n > HFC_ALLOC_LIMIT / 8 / (size_t)nc || n > r->total_bytes + 1024,
+                      HFC_ERANGE, "%s: accessor %zu: count %zu exceeds the file's data",
+                      r->label, a, n);
   double *v = hfc_calloc_array(n * (size_t)nc, sizeof *v);
   if (!v) return HFC_ENOMEM;
   int rc = HFC_OK;
@@ -1192,12 +1212,14 @@ static int raw_read(const reader *r, const cJSON *parent, const char *key, size_
 typedef struct scene_graph {
   size_t n;
   int64_t *parent; /* [n], -1 for roots */
+  size_t *depth;   /* [n], 0 for roots */
   double *local;   /* [16 n] row-major */
   double *world;   /* [16 n] */
 } scene_graph;
 
 static void graph_free(scene_graph *g) {
   free(g->parent);
+  free(g->depth);
   free(g->local);
   free(g->world);
 }
@@ -1246,12 +1268,13 @@ static int build_graph(const reader *r, scene_graph *g) {
   g->n = jcount(r->nodes);
   size_t n = g->n;
   HFC_NEW_ARRAY(g->parent, n);
+  HFC_NEW_ARRAY(g->depth, n);
   HFC_NEW_ARRAY(g->local, 16 * n);
   HFC_NEW_ARRAY(g->world, 16 * n);
   uint8_t *state = hfc_calloc_array(n, 1);
   size_t *stack = hfc_malloc_array(n, sizeof *stack);
   int rc = HFC_OK;
-  if (!g->parent || !g->local || !g->world || !state || !stack)
+  if (!g->parent || !g->depth || !g->local || !g->world || !state || !stack)
     HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   for (size_t i = 0; i < n; i++) g->parent[i] = -1;
   size_t i = 0;
@@ -1290,10 +1313,13 @@ static int build_graph(const reader *r, scene_graph *g) {
     }
     while (top) {
       size_t q = stack[--top];
-      if (g->parent[q] < 0)
+      if (g->parent[q] < 0) {
         memcpy(g->world + 16 * q, g->local + 16 * q, 16 * sizeof(double));
-      else
+        g->depth[q] = 0;
+      } else {
         mat_mul(g->world + 16 * g->parent[q], g->local + 16 * q, g->world + 16 * q);
+        g->depth[q] = g->depth[g->parent[q]] + 1;
+      }
       state[q] = 2;
     }
   }
@@ -1371,7 +1397,7 @@ static int read_primitive(const reader *r, const cJSON *prim, size_t pi, prim_da
     double *d;
     int ct;
     HFC_FORWARD_IF_ERROR(acc_read(r, a, 0, &d, &n, &ct));
-    const cJSON *ao = cJSON_GetArrayItem(r->accessors, (int)a);
+    const cJSON *ao = r->acc_at[a];
     int nc = ncomp_of(cJSON_GetObjectItemCaseSensitive(ao, "type")->valuestring);
     if (n != p->nv || (nc != 3 && nc != 4)) {
       free(d);
@@ -1435,9 +1461,10 @@ static int read_primitive(const reader *r, const cJSON *prim, size_t pi, prim_da
     }
     for (size_t i = 0; i < p->ni; i++) {
       if (d[i] >= (double)p->nv || d[i] < 0) {
+        double bad = d[i];
         free(d);
         return hfc_error_set(HFC_ERANGE, "%s: primitive %zu: index %.0f out of range (%zu "
-                             "vertices)", r->label, pi, d[i], p->nv);
+                             "vertices)", r->label, pi, bad, p->nv);
       }
       p->idx[i] = (uint32_t)d[i];
     }
@@ -1488,7 +1515,7 @@ static void set_name(char *dst, const char *src, size_t idx, const char *prefix)
 }
 
 static const char *node_name(const reader *r, size_t node) {
-  const cJSON *nm = cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(r->nodes, (int)node),
+  const cJSON *nm = cJSON_GetObjectItemCaseSensitive(r->node_at[node],
                                                      "name");
   return cJSON_IsString(nm) ? nm->valuestring : NULL;
 }
@@ -1501,6 +1528,8 @@ static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *ski
   const cJSON *joints = cJSON_GetObjectItemCaseSensitive(skin, "joints");
   size_t ns = jcount(joints);
   HFC_RETURN_ERROR_IF(ns == 0, HFC_EFORMAT, "%s: skin has no joints", r->label);
+  HFC_RETURN_ERROR_IF(ns >= MAX_JOINTS, HFC_ERANGE, "%s: skin has %zu joints (limit %d)",
+                      r->label, ns, MAX_JOINTS - 1);
   int rc = HFC_OK;
   size_t *sk_node = NULL, *order = NULL, *chain = NULL;
   int64_t *jparent = NULL, *is_joint = NULL;
@@ -1565,18 +1594,27 @@ static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *ski
   size_t total = ns;
   int64_t anc = -1;
   if (n_roots > 1) {
-    /* Nearest common ancestor of all roots, else a synthetic identity root. */
-    size_t first = 0;
-    while (jparent[first] >= 0) first++;
-    for (int64_t cand = g->parent[sk_node[first]]; cand >= 0 && anc < 0; cand = g->parent[cand]) {
-      int all = 1;
-      for (s = 0; s < ns && all; s++) {
-        if (jparent[s] >= 0) continue;
-        int64_t p = g->parent[sk_node[s]];
-        while (p >= 0 && p != cand) p = g->parent[p];
-        all = p == cand;
+    /* Nearest common ancestor of all roots (lowest common ancestor folded over the roots, each
+     * step climbing the deeper node), else a synthetic identity root. No root is an ancestor of
+     * another, so the result is a strict ancestor of each. */
+    int first = 1;
+    for (s = 0; s < ns; s++) {
+      if (jparent[s] >= 0) continue;
+      int64_t a = (int64_t)sk_node[s];
+      if (first) {
+        anc = g->parent[a];
+        first = 0;
+        continue;
       }
-      if (all) anc = cand;
+      int64_t b2 = anc;
+      while (a >= 0 && b2 >= 0 && a != b2) {
+        if (g->depth[a] >= g->depth[b2])
+          a = g->parent[a];
+        else
+          b2 = g->parent[b2];
+      }
+      anc = a >= 0 && a == b2 ? a : -1;
+      if (anc < 0) break;
     }
     if (anc >= 0)
       memcpy(B + 16 * ns, g->world + 16 * anc, 16 * sizeof(double));
@@ -1660,6 +1698,15 @@ out:
   return rc;
 }
 
+static int check_csr(const reader *r, const uint32_t *off, size_t n, const char *what) {
+  HFC_RETURN_ERROR_IF(off[0] != 0, HFC_EFORMAT, "%s: hifecap extras: %s offsets do not start at 0",
+                      r->label, what);
+  for (size_t k = 0; k < n; k++)
+    HFC_RETURN_ERROR_IF(off[k + 1] < off[k], HFC_EFORMAT,
+                        "%s: hifecap extras: %s offsets decrease at %zu", r->label, what, k);
+  return HFC_OK;
+}
+
 /* Our own files: DOFs, rest_local (exact node matrices) and the rest of the extras. */
 static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character *c) {
   const cJSON *hx = r->hx;
@@ -1676,7 +1723,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     const char *nm = node_name(r, node);
     HFC_RETURN_ERROR_IF(!nm || strcmp(nm, sk->names[j]), HFC_EFORMAT,
                         "%s: hifecap skin joints are not in skeleton order", r->label);
-    const cJSON *o = cJSON_GetArrayItem(r->nodes, (int)node);
+    const cJSON *o = r->node_at[node];
     double cm[16];
     HFC_FORWARD_IF_ERROR(jdoubles(r, o, "matrix", cm, 16, "node", node));
     for (int row = 0; row < 4; row++)
@@ -1790,6 +1837,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     HFC_FORWARD_IF_ERROR(raw_read(r, gx, "radius", nn, "f32", (void **)&c->graph_radius));
     HFC_FORWARD_IF_ERROR(
         raw_read(r, gx, "edgeOffsets", nn + 1, "u32", (void **)&c->graph_edge_offsets));
+    HFC_FORWARD_IF_ERROR(check_csr(r, c->graph_edge_offsets, nn, "graph edge"));
     size_t ne = c->graph_edge_offsets[nn];
     HFC_FORWARD_IF_ERROR(raw_read(r, gx, "edges", ne, "u32", (void **)&c->graph_edges));
     if (nvn) {
@@ -1834,6 +1882,9 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     c->blend_vertices = NULL;
     c->blend_deltas = NULL;
     HFC_FORWARD_IF_ERROR(raw_read(r, bx, "offsets", nb + 1, "u32", (void **)&c->blend_offsets));
+    /* hfc_character_validate walks each shape before it compares offsets, so the CSR must be
+     * monotone before the arrays sized by its last entry are trusted. */
+    HFC_FORWARD_IF_ERROR(check_csr(r, c->blend_offsets, nb, "blendshape"));
     size_t ne = c->blend_offsets[nb];
     HFC_FORWARD_IF_ERROR(raw_read(r, bx, "vertices", ne, "u32", (void **)&c->blend_vertices));
     HFC_FORWARD_IF_ERROR(raw_read(r, bx, "deltas", 3 * ne, "f32", (void **)&c->blend_deltas));
@@ -1890,13 +1941,13 @@ static int read_character(reader *r, hfc_character *c) {
   HFC_CHECK_GOTO(rc, build_graph(r, &g), out);
   int64_t mnode = -1;
   for (size_t i = 0; i < g.n && mnode < 0; i++) {
-    const cJSON *o = cJSON_GetArrayItem(r->nodes, (int)i);
+    const cJSON *o = r->node_at[i];
     if (cJSON_GetObjectItemCaseSensitive(o, "mesh") && cJSON_GetObjectItemCaseSensitive(o, "skin"))
       mnode = (int64_t)i;
   }
   if (mnode < 0)
     HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: no skin: hifecap needs a skinned mesh", r->label);
-  const cJSON *mn = cJSON_GetArrayItem(r->nodes, (int)mnode);
+  const cJSON *mn = r->node_at[mnode];
   size_t mi, si;
   HFC_CHECK_GOTO(rc, jindex(r, mn, "mesh", jcount(r->meshes), &mi, "node", (size_t)mnode), out);
   const cJSON *skins = cJSON_GetObjectItemCaseSensitive(r->doc, "skins");
@@ -1922,6 +1973,11 @@ static int read_character(reader *r, hfc_character *c) {
     prim_data *p = &prims[pi];
     nv += p->nv;
     ni += p->ni;
+    /* Primitives may share accessors; bound the total so that a few kB of JSON repeating one
+     * big accessor cannot ask for unbounded memory. */
+    if (nv > (4 * r->total_bytes + 4096) / 12)
+      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: primitives repeat more vertices than the file holds",
+                    r->label);
     has_n &= p->nrm != NULL;
     has_uv &= p->uv != NULL;
     has_col &= p->col != NULL;
@@ -2190,6 +2246,9 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
   r.accessors = cJSON_GetObjectItemCaseSensitive(r.doc, "accessors");
   r.views = cJSON_GetObjectItemCaseSensitive(r.doc, "bufferViews");
   r.meshes = cJSON_GetObjectItemCaseSensitive(r.doc, "meshes");
+  HFC_CHECK_GOTO(rc, index_array(r.nodes, &r.node_at), out);
+  HFC_CHECK_GOTO(rc, index_array(r.accessors, &r.acc_at), out);
+  HFC_CHECK_GOTO(rc, index_array(r.views, &r.view_at), out);
   HFC_CHECK_GOTO(rc, load_buffers(&r), out);
   HFC_CHECK_GOTO(rc, hfc_character_create(&c), out);
   HFC_CHECK_GOTO(rc, read_character(&r, c), out);
@@ -2200,6 +2259,9 @@ out:
   hfc_character_free(c);
   for (size_t i = 0; i < r.n_buffers; i++) free(r.buffers[i].owned);
   free(r.buffers);
+  free(r.node_at);
+  free(r.acc_at);
+  free(r.view_at);
   cJSON_Delete(r.doc);
   return rc;
 }
