@@ -57,12 +57,11 @@ static struct cmdline {
   int info;
 } cmd;
 
-static const hfc_opt OPTS[] = {
-    {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT",
-     "output character (.glb, or .gltf + .bin)", NULL, 0, 0},
-    {"info", 0, HFC_OPT_FLAG, &cmd.info, NULL, "print a summary of the character on stdout", NULL,
-     0, 0},
-    {0}};
+static const hfc_opt OPTS[] = {{"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT",
+                                "output character (.glb, or .gltf + .bin)", NULL, 0, 0},
+                               {"info", 0, HFC_OPT_FLAG, &cmd.info, NULL,
+                                "print a summary of the character on stdout", NULL, 0, 0},
+                               {0}};
 
 static const hfc_tool TOOL = {
     "hfc-charconv",
@@ -116,8 +115,7 @@ int main(int argc, char **argv) {
   }
   const saver *sv = NULL;
   if (cmd.output && !(sv = find_saver(cmd.output))) {
-    hfc_error_set(HFC_EINVAL, "%s: unknown character format (expected .glb or .gltf)",
-                  cmd.output);
+    hfc_error_set(HFC_EINVAL, "%s: unknown character format (expected .glb or .gltf)", cmd.output);
     return hfc_cli_exit(&TOOL, HFC_EINVAL);
   }
   const loader *ld = find_loader(in);
@@ -129,8 +127,7 @@ int main(int argc, char **argv) {
   HFC_CHECK_GOTO(rc, ld->read(in, &c), out);
   if (sv) {
     HFC_CHECK_GOTO(rc, sv->write(cmd.output, c), out);
-    hfc_info("%s: %zu vertices, %zu joints", cmd.output, c->mesh->n_vertices,
-             c->skeleton.n_joints);
+    hfc_info("%s: %zu vertices, %zu joints", cmd.output, c->mesh->n_vertices, c->skeleton.n_joints);
   }
   if (cmd.info) print_info(in, c);
 out:

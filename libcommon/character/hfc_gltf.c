@@ -46,38 +46,38 @@ static void mat_mul(const double *a, const double *b, double *out) {
 /* General inverse by cofactors; -1 when singular. */
 static int mat_invert(const double *m, double *out) {
   double inv[16];
-  inv[0] = m[5] * m[10] * m[15] - m[5] * m[11] * m[14] - m[9] * m[6] * m[15] +
-           m[9] * m[7] * m[14] + m[13] * m[6] * m[11] - m[13] * m[7] * m[10];
+  inv[0] = m[5] * m[10] * m[15] - m[5] * m[11] * m[14] - m[9] * m[6] * m[15] + m[9] * m[7] * m[14] +
+           m[13] * m[6] * m[11] - m[13] * m[7] * m[10];
   inv[4] = -m[4] * m[10] * m[15] + m[4] * m[11] * m[14] + m[8] * m[6] * m[15] -
            m[8] * m[7] * m[14] - m[12] * m[6] * m[11] + m[12] * m[7] * m[10];
-  inv[8] = m[4] * m[9] * m[15] - m[4] * m[11] * m[13] - m[8] * m[5] * m[15] +
-           m[8] * m[7] * m[13] + m[12] * m[5] * m[11] - m[12] * m[7] * m[9];
+  inv[8] = m[4] * m[9] * m[15] - m[4] * m[11] * m[13] - m[8] * m[5] * m[15] + m[8] * m[7] * m[13] +
+           m[12] * m[5] * m[11] - m[12] * m[7] * m[9];
   inv[12] = -m[4] * m[9] * m[14] + m[4] * m[10] * m[13] + m[8] * m[5] * m[14] -
             m[8] * m[6] * m[13] - m[12] * m[5] * m[10] + m[12] * m[6] * m[9];
   inv[1] = -m[1] * m[10] * m[15] + m[1] * m[11] * m[14] + m[9] * m[2] * m[15] -
            m[9] * m[3] * m[14] - m[13] * m[2] * m[11] + m[13] * m[3] * m[10];
-  inv[5] = m[0] * m[10] * m[15] - m[0] * m[11] * m[14] - m[8] * m[2] * m[15] +
-           m[8] * m[3] * m[14] + m[12] * m[2] * m[11] - m[12] * m[3] * m[10];
-  inv[9] = -m[0] * m[9] * m[15] + m[0] * m[11] * m[13] + m[8] * m[1] * m[15] -
-           m[8] * m[3] * m[13] - m[12] * m[1] * m[11] + m[12] * m[3] * m[9];
-  inv[13] = m[0] * m[9] * m[14] - m[0] * m[10] * m[13] - m[8] * m[1] * m[14] +
-            m[8] * m[2] * m[13] + m[12] * m[1] * m[10] - m[12] * m[2] * m[9];
-  inv[2] = m[1] * m[6] * m[15] - m[1] * m[7] * m[14] - m[5] * m[2] * m[15] +
-           m[5] * m[3] * m[14] + m[13] * m[2] * m[7] - m[13] * m[3] * m[6];
-  inv[6] = -m[0] * m[6] * m[15] + m[0] * m[7] * m[14] + m[4] * m[2] * m[15] -
-           m[4] * m[3] * m[14] - m[12] * m[2] * m[7] + m[12] * m[3] * m[6];
-  inv[10] = m[0] * m[5] * m[15] - m[0] * m[7] * m[13] - m[4] * m[1] * m[15] +
-            m[4] * m[3] * m[13] + m[12] * m[1] * m[7] - m[12] * m[3] * m[5];
-  inv[14] = -m[0] * m[5] * m[14] + m[0] * m[6] * m[13] + m[4] * m[1] * m[14] -
-            m[4] * m[2] * m[13] - m[12] * m[1] * m[6] + m[12] * m[2] * m[5];
-  inv[3] = -m[1] * m[6] * m[11] + m[1] * m[7] * m[10] + m[5] * m[2] * m[11] -
-           m[5] * m[3] * m[10] - m[9] * m[2] * m[7] + m[9] * m[3] * m[6];
-  inv[7] = m[0] * m[6] * m[11] - m[0] * m[7] * m[10] - m[4] * m[2] * m[11] +
-           m[4] * m[3] * m[10] + m[8] * m[2] * m[7] - m[8] * m[3] * m[6];
-  inv[11] = -m[0] * m[5] * m[11] + m[0] * m[7] * m[9] + m[4] * m[1] * m[11] -
-            m[4] * m[3] * m[9] - m[8] * m[1] * m[7] + m[8] * m[3] * m[5];
-  inv[15] = m[0] * m[5] * m[10] - m[0] * m[6] * m[9] - m[4] * m[1] * m[10] +
-            m[4] * m[2] * m[9] + m[8] * m[1] * m[6] - m[8] * m[2] * m[5];
+  inv[5] = m[0] * m[10] * m[15] - m[0] * m[11] * m[14] - m[8] * m[2] * m[15] + m[8] * m[3] * m[14] +
+           m[12] * m[2] * m[11] - m[12] * m[3] * m[10];
+  inv[9] = -m[0] * m[9] * m[15] + m[0] * m[11] * m[13] + m[8] * m[1] * m[15] - m[8] * m[3] * m[13] -
+           m[12] * m[1] * m[11] + m[12] * m[3] * m[9];
+  inv[13] = m[0] * m[9] * m[14] - m[0] * m[10] * m[13] - m[8] * m[1] * m[14] + m[8] * m[2] * m[13] +
+            m[12] * m[1] * m[10] - m[12] * m[2] * m[9];
+  inv[2] = m[1] * m[6] * m[15] - m[1] * m[7] * m[14] - m[5] * m[2] * m[15] + m[5] * m[3] * m[14] +
+           m[13] * m[2] * m[7] - m[13] * m[3] * m[6];
+  inv[6] = -m[0] * m[6] * m[15] + m[0] * m[7] * m[14] + m[4] * m[2] * m[15] - m[4] * m[3] * m[14] -
+           m[12] * m[2] * m[7] + m[12] * m[3] * m[6];
+  inv[10] = m[0] * m[5] * m[15] - m[0] * m[7] * m[13] - m[4] * m[1] * m[15] + m[4] * m[3] * m[13] +
+            m[12] * m[1] * m[7] - m[12] * m[3] * m[5];
+  inv[14] = -m[0] * m[5] * m[14] + m[0] * m[6] * m[13] + m[4] * m[1] * m[14] - m[4] * m[2] * m[13] -
+            m[12] * m[1] * m[6] + m[12] * m[2] * m[5];
+  inv[3] = -m[1] * m[6] * m[11] + m[1] * m[7] * m[10] + m[5] * m[2] * m[11] - m[5] * m[3] * m[10] -
+           m[9] * m[2] * m[7] + m[9] * m[3] * m[6];
+  inv[7] = m[0] * m[6] * m[11] - m[0] * m[7] * m[10] - m[4] * m[2] * m[11] + m[4] * m[3] * m[10] +
+           m[8] * m[2] * m[7] - m[8] * m[3] * m[6];
+  inv[11] = -m[0] * m[5] * m[11] + m[0] * m[7] * m[9] + m[4] * m[1] * m[11] - m[4] * m[3] * m[9] -
+            m[8] * m[1] * m[7] + m[8] * m[3] * m[5];
+  inv[15] = m[0] * m[5] * m[10] - m[0] * m[6] * m[9] - m[4] * m[1] * m[10] + m[4] * m[2] * m[9] +
+            m[8] * m[1] * m[6] - m[8] * m[2] * m[5];
   double det = m[0] * inv[0] + m[1] * inv[4] + m[2] * inv[8] + m[3] * inv[12];
   double scale = 0.0;
   for (int i = 0; i < 16; i++) scale = fmax(scale, fabs(m[i]));
@@ -288,8 +288,7 @@ static int write_mesh_extras(writer *w, const hfc_mesh *m, cJSON *hx) {
   if (m->face_texcoords)
     HFC_FORWARD_IF_ERROR(add_raw(w, mx, "faceTexcoords", m->face_texcoords, nc, "u32"));
   if (m->n_obj_normals)
-    HFC_FORWARD_IF_ERROR(
-        add_raw(w, mx, "objNormals", m->obj_normals, 3 * m->n_obj_normals, "f32"));
+    HFC_FORWARD_IF_ERROR(add_raw(w, mx, "objNormals", m->obj_normals, 3 * m->n_obj_normals, "f32"));
   if (m->face_normals)
     HFC_FORWARD_IF_ERROR(add_raw(w, mx, "faceNormals", m->face_normals, nc, "u32"));
   if (m->n_groups) {
@@ -302,8 +301,8 @@ static int write_mesh_extras(writer *w, const hfc_mesh *m, cJSON *hx) {
   return HFC_OK;
 }
 
-static int write_skeleton(writer *w, const hfc_character *c, cJSON *doc, cJSON *nodes,
-                          cJSON *hx, int *skin_acc) {
+static int write_skeleton(writer *w, const hfc_character *c, cJSON *doc, cJSON *nodes, cJSON *hx,
+                          int *skin_acc) {
   const hfc_skeleton *s = &c->skeleton;
   size_t nj = s->n_joints;
   int rc = HFC_OK;
@@ -406,8 +405,8 @@ out:
 
 /* Morph targets for viewers: a sparse accessor over the exact CSR views where the shape's
  * vertex list strictly increases (glTF requires it), a dense one otherwise. */
-static int write_targets(writer *w, const hfc_character *c, cJSON *prim, cJSON *mesh,
-                         int view_vert, int view_delta) {
+static int write_targets(writer *w, const hfc_character *c, cJSON *prim, cJSON *mesh, int view_vert,
+                         int view_delta) {
   size_t nv = c->mesh->n_vertices;
   int rc = HFC_OK;
   float *dense = NULL;
@@ -620,10 +619,9 @@ static int build(writer *w, const hfc_character *c, cJSON **doc_out) {
   HFC_CHECK_GOTO(rc, write_skin_attrs(w, c, attrs), out);
   if (m->n_faces) {
     HFC_CHECK_GOTO(rc, hfc_mesh_triangulate(m, &tri), out);
-    HFC_CHECK_GOTO(rc,
-                   add_array(w, tri->face_vertices, hfc_mesh_n_corners(tri), CT_U32, 1, 0, 34963,
-                             0, &idx),
-                   out);
+    HFC_CHECK_GOTO(
+        rc, add_array(w, tri->face_vertices, hfc_mesh_n_corners(tri), CT_U32, 1, 0, 34963, 0, &idx),
+        out);
     HFC_CHECK_GOTO(rc, jint(prim, "indices", idx), out);
     HFC_CHECK_GOTO(rc, jint(prim, "mode", 4), out);
   } else {
@@ -1072,12 +1070,10 @@ static int range_ok(size_t off, size_t stride, size_t count, size_t elem, size_t
 
 /* Accessor a as doubles [count * want] (caller frees), converted from any component type,
  * sparse substitution applied, every value checked finite. want 0 accepts any type. */
-static int acc_read(const reader *r, size_t a, int want, double **out, size_t *count,
-                    int *ct_out) {
+static int acc_read(const reader *r, size_t a, int want, double **out, size_t *count, int *ct_out) {
   *out = NULL;
   size_t na = jcount(r->accessors);
-  HFC_RETURN_ERROR_IF(a >= na, HFC_ERANGE, "%s: accessor %zu out of range (%zu)", r->label, a,
-                      na);
+  HFC_RETURN_ERROR_IF(a >= na, HFC_ERANGE, "%s: accessor %zu out of range (%zu)", r->label, a, na);
   const cJSON *o = r->acc_at[a];
   size_t n, off, ctz;
   HFC_FORWARD_IF_ERROR(jsize(r, o, "count", 0, &n, "accessor", a));
@@ -1085,17 +1081,16 @@ static int acc_read(const reader *r, size_t a, int want, double **out, size_t *c
   HFC_FORWARD_IF_ERROR(jsize(r, o, "componentType", 0, &ctz, "accessor", a));
   int ct = (int)ctz;
   size_t cs = ct_size(ct);
-  HFC_RETURN_ERROR_IF(cs == 0, HFC_EFORMAT, "%s: accessor %zu: bad componentType %zu", r->label,
-                      a, ctz);
+  HFC_RETURN_ERROR_IF(cs == 0, HFC_EFORMAT, "%s: accessor %zu: bad componentType %zu", r->label, a,
+                      ctz);
   const cJSON *t = cJSON_GetObjectItemCaseSensitive(o, "type");
   int nc = cJSON_IsString(t) ? ncomp_of(t->valuestring) : 0;
   HFC_RETURN_ERROR_IF(nc == 0, HFC_EFORMAT, "%s: accessor %zu: bad type", r->label, a);
   HFC_RETURN_ERROR_IF(want && nc != want, HFC_EFORMAT,
                       "%s: accessor %zu has %d components, expected %d", r->label, a, nc, want);
   int norm = cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(o, "normalized"));
-  HFC_RETURN_ERROR_IF(n > HFC_ALLOC_LIMIT / 8 / (size_t)nc || n > r->total_bytes + 1024,
-                      HFC_ERANGE, "%s: accessor %zu: count %zu exceeds the file's data",
-                      r->label, a, n);
+  HFC_RETURN_ERROR_IF(n > HFC_ALLOC_LIMIT / 8 / (size_t)nc || n > r->total_bytes + 1024, HFC_ERANGE,
+                      "%s: accessor %zu: count %zu exceeds the file's data", r->label, a, n);
   double *v = hfc_calloc_array(n * (size_t)nc, sizeof *v);
   if (!v) return HFC_ENOMEM;
   int rc = HFC_OK;
@@ -1191,9 +1186,8 @@ static int raw_read(const reader *r, const cJSON *parent, const char *key, size_
   HFC_FORWARD_IF_ERROR(jsize(r, o, "bufferView", SIZE_MAX, &v, "hifecap array", 0));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "count", 0, &n, "hifecap array", 0));
   const cJSON *t = cJSON_GetObjectItemCaseSensitive(o, "componentType");
-  HFC_RETURN_ERROR_IF(!cJSON_IsString(t) || strcmp(t->valuestring, ct) || n != count,
-                      HFC_EFORMAT, "%s: hifecap extras: %s is not %zu %s values", r->label, key,
-                      count, ct);
+  HFC_RETURN_ERROR_IF(!cJSON_IsString(t) || strcmp(t->valuestring, ct) || n != count, HFC_EFORMAT,
+                      "%s: hifecap extras: %s is not %zu %s values", r->label, key, count, ct);
   const uint8_t *p;
   size_t vn;
   HFC_FORWARD_IF_ERROR(view_bytes(r, v, &p, &vn, NULL));
@@ -1289,11 +1283,11 @@ static int build_graph(const reader *r, scene_graph *g) {
                       r->label, i, n);
       size_t k = (size_t)d;
       if (k == i)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node graph has a cycle through node %zu",
-                      r->label, i);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node graph has a cycle through node %zu", r->label,
+                      i);
       if (g->parent[k] >= 0)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node %zu has two parents (%lld and %zu)",
-                      r->label, k, (long long)g->parent[k], i);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node %zu has two parents (%lld and %zu)", r->label,
+                      k, (long long)g->parent[k], i);
       g->parent[k] = (int64_t)i;
     }
     i++;
@@ -1463,8 +1457,10 @@ static int read_primitive(const reader *r, const cJSON *prim, size_t pi, prim_da
       if (d[i] >= (double)p->nv || d[i] < 0) {
         double bad = d[i];
         free(d);
-        return hfc_error_set(HFC_ERANGE, "%s: primitive %zu: index %.0f out of range (%zu "
-                             "vertices)", r->label, pi, bad, p->nv);
+        return hfc_error_set(HFC_ERANGE,
+                             "%s: primitive %zu: index %.0f out of range (%zu "
+                             "vertices)",
+                             r->label, pi, bad, p->nv);
       }
       p->idx[i] = (uint32_t)d[i];
     }
@@ -1515,21 +1511,20 @@ static void set_name(char *dst, const char *src, size_t idx, const char *prefix)
 }
 
 static const char *node_name(const reader *r, size_t node) {
-  const cJSON *nm = cJSON_GetObjectItemCaseSensitive(r->node_at[node],
-                                                     "name");
+  const cJSON *nm = cJSON_GetObjectItemCaseSensitive(r->node_at[node], "name");
   return cJSON_IsString(nm) ? nm->valuestring : NULL;
 }
 
 /* Builds the skeleton from skin `skin` and the mesh node's world X. *jmap receives, for each skin
  * joint s, its index in our order (caller frees). */
-static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *skin,
-                         const double *X, hfc_character *c, int32_t **jmap_out) {
+static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *skin, const double *X,
+                         hfc_character *c, int32_t **jmap_out) {
   *jmap_out = NULL;
   const cJSON *joints = cJSON_GetObjectItemCaseSensitive(skin, "joints");
   size_t ns = jcount(joints);
   HFC_RETURN_ERROR_IF(ns == 0, HFC_EFORMAT, "%s: skin has no joints", r->label);
-  HFC_RETURN_ERROR_IF(ns >= MAX_JOINTS, HFC_ERANGE, "%s: skin has %zu joints (limit %d)",
-                      r->label, ns, MAX_JOINTS - 1);
+  HFC_RETURN_ERROR_IF(ns >= MAX_JOINTS, HFC_ERANGE, "%s: skin has %zu joints (limit %d)", r->label,
+                      ns, MAX_JOINTS - 1);
   int rc = HFC_OK;
   size_t *sk_node = NULL, *order = NULL, *chain = NULL;
   int64_t *jparent = NULL, *is_joint = NULL;
@@ -1661,8 +1656,8 @@ static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *ski
     } else {
       double pinv[16];
       if (mat_invert(B + 16 * pe, pinv) < 0)
-        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: joint %s has a singular bind transform",
-                      r->label, sk->names[sk->parents[k]]);
+        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: joint %s has a singular bind transform", r->label,
+                      sk->names[sk->parents[k]]);
       mat_mul(pinv, B + 16 * e, L);
     }
     /* Rounding leaves ~1e-17 in the projective row; the contract wants it exact. */
@@ -1795,8 +1790,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     HFC_FORWARD_IF_ERROR(raw_read(r, mx, "texcoords", n, "f32", (void **)&m->texcoords));
   }
   if (cJSON_GetObjectItemCaseSensitive(mx, "faceTexcoords"))
-    HFC_FORWARD_IF_ERROR(
-        raw_read(r, mx, "faceTexcoords", nc, "u32", (void **)&m->face_texcoords));
+    HFC_FORWARD_IF_ERROR(raw_read(r, mx, "faceTexcoords", nc, "u32", (void **)&m->face_texcoords));
   const cJSON *on = cJSON_GetObjectItemCaseSensitive(mx, "objNormals");
   if (on) {
     size_t n;
@@ -1843,8 +1837,8 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     if (nvn) {
       HFC_FORWARD_IF_ERROR(
           raw_read(r, gx, "vertexNodes", nv * nvn, "i32", (void **)&c->vertex_nodes));
-      HFC_FORWARD_IF_ERROR(raw_read(r, gx, "vertexNodeWeights", nv * nvn, "f32",
-                                    (void **)&c->vertex_node_weights));
+      HFC_FORWARD_IF_ERROR(
+          raw_read(r, gx, "vertexNodeWeights", nv * nvn, "f32", (void **)&c->vertex_node_weights));
     }
   }
   /* Landmarks. */
@@ -1873,8 +1867,8 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
   const cJSON *bx = cJSON_GetObjectItemCaseSensitive(hx, "blendshapes");
   if (bx) {
     size_t nb = c->n_blendshapes;
-    HFC_RETURN_ERROR_IF(nb == 0, HFC_EFORMAT,
-                        "%s: hifecap blendshapes without morph targets", r->label);
+    HFC_RETURN_ERROR_IF(nb == 0, HFC_EFORMAT, "%s: hifecap blendshapes without morph targets",
+                        r->label);
     free(c->blend_offsets);
     free(c->blend_vertices);
     free(c->blend_deltas);
@@ -1903,8 +1897,8 @@ static int read_texture(const reader *r, const cJSON *prim, hfc_image **out) {
   const cJSON *imgs = cJSON_GetObjectItemCaseSensitive(r->doc, "images");
   if (!cJSON_GetObjectItemCaseSensitive(prim, "material")) return HFC_OK;
   HFC_FORWARD_IF_ERROR(jindex(r, prim, "material", jcount(mats), &mi, "primitive", 0));
-  const cJSON *pbr = cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(mats, (int)mi),
-                                                      "pbrMetallicRoughness");
+  const cJSON *pbr =
+      cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(mats, (int)mi), "pbrMetallicRoughness");
   const cJSON *bct = cJSON_GetObjectItemCaseSensitive(pbr, "baseColorTexture");
   if (!bct) return HFC_OK;
   HFC_FORWARD_IF_ERROR(jindex(r, bct, "index", jcount(texs), &ti, "material", mi));
@@ -1962,7 +1956,8 @@ static int read_character(reader *r, hfc_character *c) {
 
   const cJSON *plist = cJSON_GetObjectItemCaseSensitive(mesh, "primitives"), *pj;
   n_prims = jcount(plist);
-  if (n_prims == 0) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: mesh %zu has no primitives", r->label, mi);
+  if (n_prims == 0)
+    HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: mesh %zu has no primitives", r->label, mi);
   HFC_NEW_ZEROED(prims, n_prims);
   if (!prims) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   size_t pi = 0, nv = 0, ni = 0;
@@ -2003,8 +1998,8 @@ static int read_character(reader *r, hfc_character *c) {
     uint64_t tris = 0;
     for (size_t f = 0; f < nf; f++) {
       if (sizes[f] < 3) {
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap extras: face %zu has %u corners",
-                      r->label, f, sizes[f]);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap extras: face %zu has %u corners", r->label,
+                      f, sizes[f]);
       }
       tris += sizes[f] - 2;
     }
@@ -2050,8 +2045,8 @@ static int read_character(reader *r, hfc_character *c) {
         uint32_t jj = p->joints[k / 4][4 * i + k % 4];
         float w = p->weights[k / 4][4 * i + k % 4];
         if (w < 0) {
-          HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: vertex %zu has a negative skin weight",
-                        r->label, v0 + i);
+          HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: vertex %zu has a negative skin weight", r->label,
+                        v0 + i);
         }
         if (w == 0) continue;
         if (jj >= nsj) {
@@ -2121,9 +2116,8 @@ static int read_character(reader *r, hfc_character *c) {
     if (!c->blend_names || !c->blend_offsets || !c->blend_vertices || !c->blend_deltas)
       HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
     c->n_blendshapes = nb;
-    const cJSON *tn =
-        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mesh, "extras"),
-                                         "targetNames");
+    const cJSON *tn = cJSON_GetObjectItemCaseSensitive(
+        cJSON_GetObjectItemCaseSensitive(mesh, "extras"), "targetNames");
     size_t e = 0;
     for (size_t b = 0; b < nb; b++) {
       const cJSON *nm = cJSON_GetArrayItem(tn, (int)b);
@@ -2187,22 +2181,22 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
     uint32_t ver = get_u32(b + 4), len = get_u32(b + 8);
     HFC_RETURN_ERROR_IF(ver != 2, HFC_EUNSUPPORTED,
                         "%s: unsupported glTF binary version %u (only 2)", label, ver);
-    HFC_RETURN_ERROR_IF(len > n, HFC_EFORMAT, "%s: truncated GLB (header says %u bytes, file has %zu)",
-                        label, len, n);
+    HFC_RETURN_ERROR_IF(len > n, HFC_EFORMAT,
+                        "%s: truncated GLB (header says %u bytes, file has %zu)", label, len, n);
     HFC_RETURN_ERROR_IF(len < 20, HFC_EFORMAT, "%s: GLB length %u is too small", label, len);
     size_t off = 12;
     json = NULL;
     json_n = 0;
     for (int ci = 0; off < len; ci++) {
-      HFC_RETURN_ERROR_IF(len - off < 8, HFC_EFORMAT, "%s: GLB chunk %d header is truncated",
-                          label, ci);
+      HFC_RETURN_ERROR_IF(len - off < 8, HFC_EFORMAT, "%s: GLB chunk %d header is truncated", label,
+                          ci);
       uint32_t cl = get_u32(b + off), ct = get_u32(b + off + 4);
       HFC_RETURN_ERROR_IF(cl > len - off - 8, HFC_EFORMAT,
                           "%s: GLB chunk %d (%u bytes) runs past the end of the file", label, ci,
                           cl);
       if (ci == 0) {
-        HFC_RETURN_ERROR_IF(ct != CHUNK_JSON, HFC_EFORMAT,
-                            "%s: first GLB chunk is not JSON", label);
+        HFC_RETURN_ERROR_IF(ct != CHUNK_JSON, HFC_EFORMAT, "%s: first GLB chunk is not JSON",
+                            label);
         json = (const char *)b + off + 8;
         json_n = cl;
       } else if (ct == CHUNK_BIN && !r.glb_bin) {
@@ -2238,8 +2232,9 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
     size_t hv;
     HFC_CHECK_GOTO(rc, jsize(&r, r.hx, "version", 0, &hv, "hifecap extras", 0), out);
     if (hv < 1 || hv > HFC_GLTF_FORMAT_VERSION)
-      HFC_FAIL_GOTO(rc, out, HFC_EUNSUPPORTED, "%s: hifecap format version %zu (this build reads 1..%d)",
-                    label, hv, HFC_GLTF_FORMAT_VERSION);
+      HFC_FAIL_GOTO(rc, out, HFC_EUNSUPPORTED,
+                    "%s: hifecap format version %zu (this build reads 1..%d)", label, hv,
+                    HFC_GLTF_FORMAT_VERSION);
     r.ours = 1;
   }
   r.nodes = cJSON_GetObjectItemCaseSensitive(r.doc, "nodes");

@@ -197,10 +197,9 @@ int hfc__png_write_mem(const hfc_image *img, const char *label, uint8_t **buf, s
   *n = 0;
   HFC_RETURN_ERROR_IF(img->type != HFC_PIXEL_U8 && img->type != HFC_PIXEL_U16, HFC_EINVAL,
                       "%s: PNG holds only 8- and 16-bit samples", label);
-  HFC_RETURN_ERROR_IF(img->channels < 1 || img->channels > 4 || img->width <= 0 ||
-                          img->height <= 0,
-                      HFC_ERANGE, "%s: cannot encode a %dx%d image with %d channels as PNG",
-                      label, img->width, img->height, img->channels);
+  HFC_RETURN_ERROR_IF(img->channels < 1 || img->channels > 4 || img->width <= 0 || img->height <= 0,
+                      HFC_ERANGE, "%s: cannot encode a %dx%d image with %d channels as PNG", label,
+                      img->width, img->height, img->channels);
   struct wctx w;
   memset(&w, 0, sizeof w);
   int rc = HFC_OK;

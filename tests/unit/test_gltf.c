@@ -11,6 +11,7 @@
 #include "character/hfc_gltf.h"
 #include "core/hfc_error.h"
 #include "hfc_test.h"
+#include "io/hfc_image_io.h"
 
 /* ---- a synthetic character with every field filled ---- */
 
@@ -20,10 +21,8 @@ static hfc_character *make_full(void) {
   snprintf(c->name, sizeof c->name, "tester");
   /* 6 vertices: a quad (0 1 2 3) and a triangle (2 4 5); groups; corner texcoords. */
   hfc_mesh *m;
-  HFC_ASSERT_OK(hfc_mesh_create(6, 2, 7,
-                                HFC_MESH_NORMALS | HFC_MESH_COLORS | HFC_MESH_UVS |
-                                    HFC_MESH_FACE_TEXCOORDS,
-                                &m));
+  HFC_ASSERT_OK(hfc_mesh_create(
+      6, 2, 7, HFC_MESH_NORMALS | HFC_MESH_COLORS | HFC_MESH_UVS | HFC_MESH_FACE_TEXCOORDS, &m));
   const float P[18] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.1f, 2, 1, 0, 2, 2, -1.0f / 3};
   memcpy(m->positions, P, sizeof P);
   for (size_t i = 0; i < 6; i++) {
@@ -132,9 +131,9 @@ static hfc_character *make_full(void) {
 }
 
 /* Same presence, and the same bytes when present. */
-#define SAME(a, b, n)                                 \
-  do {                                                \
-    assert_int_equal((a) != NULL, (b) != NULL);       \
+#define SAME(a, b, n)                                       \
+  do {                                                      \
+    assert_int_equal((a) != NULL, (b) != NULL);             \
     if ((a) && (n) > 0) assert_memory_equal((a), (b), (n)); \
   } while (0)
 
@@ -257,8 +256,7 @@ static void check_rest_against_ibm(const char *path, const hfc_character *c, dou
   cJSON *view = cJSON_GetArrayItem(cJSON_GetObjectItem(doc, "bufferViews"),
                                    cJSON_GetObjectItem(acc, "bufferView")->valueint);
   cJSON *vo = cJSON_GetObjectItem(view, "byteOffset"), *ao = cJSON_GetObjectItem(acc, "byteOffset");
-  const float *ibm =
-      (const float *)(bin + (vo ? vo->valueint : 0) + (ao ? ao->valueint : 0));
+  const float *ibm = (const float *)(bin + (vo ? vo->valueint : 0) + (ao ? ao->valueint : 0));
   /* X: the mesh node is the only node with a skin; its ancestors only have matrices. */
   int nn = cJSON_GetArraySize(nodes), mnode = -1;
   for (int i = 0; i < nn; i++)
@@ -291,8 +289,10 @@ static void check_rest_against_ibm(const char *path, const hfc_character *c, dou
   cJSON *joints = cJSON_GetObjectItem(skin, "joints");
   double worst = 0;
   for (int s = 0; s < cJSON_GetArraySize(joints); s++) {
-    const char *name = cJSON_GetObjectItem(
-        cJSON_GetArrayItem(nodes, cJSON_GetArrayItem(joints, s)->valueint), "name")->valuestring;
+    const char *name =
+        cJSON_GetObjectItem(cJSON_GetArrayItem(nodes, cJSON_GetArrayItem(joints, s)->valueint),
+                            "name")
+            ->valuestring;
     int32_t j = hfc_skeleton_find(&c->skeleton, name);
     assert_true(j >= 0);
     /* B_j * IBM_j must equal X (B_j = X inverse(IBM_j)): no matrix inverse in the test. */
@@ -394,7 +394,7 @@ static void tiny_bin(uint8_t *b, float nan_at0, uint8_t joint1) {
   memcpy(b + 48, w, sizeof w);
   uint16_t idx[3] = {0, 1, 2};
   memcpy(b + 96, idx, sizeof idx);
-  float ibm[32] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1,
+  float ibm[32] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0,  0, 1,
                    1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -1, 0, 1}; /* joint 1 at y = 1 */
   memcpy(b + 104, ibm, sizeof ibm);
 }
@@ -531,7 +531,8 @@ static void test_hostile(void **state) {
   /* joint index out of range */
   o.joint1 = 7;
   b = tiny_glb(o, &n);
-  HFC_ASSERT_FAILS_WITH(parse(b, n, &c), "t.glb: vertex 2 has joint index 7 out of range (2 joints)");
+  HFC_ASSERT_FAILS_WITH(parse(b, n, &c),
+                        "t.glb: vertex 2 has joint index 7 out of range (2 joints)");
   free(b);
   o.joint1 = 0;
   /* NaN position */
@@ -547,7 +548,8 @@ static void test_hostile(void **state) {
   free(b);
   o.cycle = 0;
   /* external buffer refused without a base folder; missing file named with one */
-  const char *ext = "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"byteLength\":4,\"uri\":\"x.bin\"}]}";
+  const char *ext =
+      "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"byteLength\":4,\"uri\":\"x.bin\"}]}";
   HFC_ASSERT_FAILS_WITH(hfc_gltf_parse(ext, strlen(ext), "t.gltf", NULL, &c), "not allowed");
   HFC_ASSERT_FAILS_WITH(hfc_gltf_parse(ext, strlen(ext), "t.gltf", hfc_test_tmpdir(), &c),
                         "x.bin: no such file");
@@ -559,7 +561,8 @@ static void test_hostile(void **state) {
   assert_null(c);
   /* Every prefix of a valid file fails cleanly (no crash, one message). */
   b = tiny_glb(o, &n);
-  for (size_t k = 0; k < n; k += 7) assert_true(parse(b, k, &c) < 0 && strlen(hfc_error_message()) > 0);
+  for (size_t k = 0; k < n; k += 7)
+    assert_true(parse(b, k, &c) < 0 && strlen(hfc_error_message()) > 0);
   free(b);
 }
 
@@ -619,6 +622,31 @@ static void test_multi_root(void **state) {
   hfc_character_free(c);
 }
 
+/* The in-memory image codec the texture goes through. */
+static void test_image_mem(void **state) {
+  (void)state;
+  hfc_image *img, *back;
+  HFC_ASSERT_OK(hfc_image_create(5, 2, 4, HFC_PIXEL_U16, &img));
+  for (int k = 0; k < 40; k++) ((uint16_t *)img->data)[k] = (uint16_t)(k * 1601);
+  uint8_t *png;
+  size_t n;
+  HFC_ASSERT_OK(hfc_image_encode_png(img, "mem", &png, &n));
+  HFC_ASSERT_OK(hfc_image_decode_mem("mem", png, n, &back));
+  assert_int_equal(back->type, HFC_PIXEL_U16);
+  assert_int_equal(back->channels, 4);
+  assert_memory_equal(back->data, img->data, 40 * sizeof(uint16_t));
+  hfc_image_free(back);
+  HFC_ASSERT_FAILS_WITH(hfc_image_decode_mem("x.glb: image 0", png, n / 2, &back),
+                        "x.glb: image 0: truncated or corrupt PNG image");
+  HFC_ASSERT_FAILS_WITH(hfc_image_decode_mem("x.glb: image 0", "GIF89a", 6, &back),
+                        "x.glb: image 0: not a PNG, JPEG, TIFF or EXR image");
+  static const uint8_t jpeg_head[8] = {0xff, 0xd8, 0xff, 0xe0, 0, 16, 'J', 'F'};
+  HFC_ASSERT_FAILS_WITH(hfc_image_decode_mem("x.glb: image 0", jpeg_head, 8, &back),
+                        "x.glb: image 0: ");
+  free(png);
+  hfc_image_free(img);
+}
+
 static void test_write_errors(void **state) {
   (void)state;
   hfc_character *c = make_full();
@@ -634,7 +662,7 @@ int main(void) {
       cmocka_unit_test(test_roundtrip_glb), cmocka_unit_test(test_cesium_man),
       cmocka_unit_test(test_rigged_figure), cmocka_unit_test(test_tiny_valid),
       cmocka_unit_test(test_hostile),       cmocka_unit_test(test_multi_root),
-      cmocka_unit_test(test_write_errors),
+      cmocka_unit_test(test_image_mem),     cmocka_unit_test(test_write_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
