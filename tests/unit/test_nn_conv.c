@@ -62,7 +62,8 @@ static double rel_err(const float *a, const double *b, size_t n) {
   return m / s;
 }
 
-static double check_shape(hfc_nn_conv2d_shape s, int with_bias, unsigned seed) {
+static double check_shape(const hfc_nn_conv_backend *be, hfc_nn_conv2d_shape s, int with_bias,
+                          unsigned seed) {
   HFC_ASSERT_OK(hfc_nn_conv2d_shape_check(&s));
   hfc_test_rng r = {seed * 7919ULL + 1};
   size_t nx = (size_t)s.n * s.c_in * s.h_in * s.w_in;
@@ -74,8 +75,6 @@ static double check_shape(hfc_nn_conv2d_shape s, int with_bias, unsigned seed) {
   float *db = malloc((size_t)s.c_out * sizeof *db);
   double *ry = malloc(ny * sizeof *ry), *rdx = malloc(nx * sizeof *rdx);
   double *rdw = malloc(nw * sizeof *rdw), *rdb = malloc((size_t)s.c_out * sizeof *rdb);
-  const hfc_nn_conv_backend *be = hfc_nn_conv_backend_find("ref");
-  assert_non_null(be);
   hfc_nn_conv_plan *p = NULL;
   HFC_ASSERT_OK(be->plan_create(&s, 0, &p));
   HFC_ASSERT_OK(be->forward(p, x, w, with_bias ? b : NULL, y));
@@ -115,13 +114,22 @@ static void test_ref_matches_naive(void **state) {
       mk(1, 4, 5, 5, 2, 1, 1, 2, 2, 0, 0, 1, 1, 2),   /* 1x1 stride 2, grouped */
       mk(1, 3, 11, 11, 8, 7, 7, 2, 2, 3, 3, 1, 1, 1), /* ResNet stem */
   };
-  double worst = 0.0;
-  for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-    double e = check_shape(cases[i], (int)(i % 2 == 0), i);
-    if (e > worst) worst = e;
-    HFC_ASSERT_NEAR(e, 0.0, 1e-5);
+  /* The reference, and the fast backend when this build has it, against the same definition. */
+  static const char *names[] = {"ref", "dnnl"};
+  for (int b = 0; b < 2; b++) {
+    const hfc_nn_conv_backend *be = hfc_nn_conv_backend_find(names[b]);
+    if (!be) {
+      assert_int_equal(b, 1); /* ref is always there */
+      continue;
+    }
+    double worst = 0.0;
+    for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+      double e = check_shape(be, cases[i], (int)(i % 2 == 0), i);
+      if (e > worst) worst = e;
+      HFC_ASSERT_NEAR(e, 0.0, 1e-5);
+    }
+    print_message("%s conv vs naive: worst relative error %.3g\n", names[b], worst);
   }
-  print_message("ref conv vs naive: worst relative error %.3g\n", worst);
 }
 
 static void test_shape_check(void **state) {
@@ -140,7 +148,10 @@ static void test_shape_check(void **state) {
   HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&s), "stride_h");
   s = mk(1, 3, 7, 5, 4, 3, 3, 1, 1, -1, 0, 1, 1, 1);
   HFC_ASSERT_FAILS_WITH(hfc_nn_conv2d_shape_check(&s), "pad_h");
-  assert_ptr_equal(hfc_nn_conv_backend_default(), &hfc_nn_conv_backend_ref);
+  assert_ptr_equal(hfc_nn_conv_backend_find("ref"), &hfc_nn_conv_backend_ref);
+  const hfc_nn_conv_backend *def = hfc_nn_conv_backend_default();
+  assert_non_null(def);
+  assert_ptr_equal(hfc_nn_conv_backend_find(def->name), def); /* dnnl when built with it */
   assert_null(hfc_nn_conv_backend_find("nope"));
 }
 
