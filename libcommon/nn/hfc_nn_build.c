@@ -98,14 +98,15 @@ int hfc_nn_resnet_config(const hfc_nn_resnet_opts *o, char **text) {
       if (bottleneck) {
         put(&b, "conv name=%s.conv1 in=%s out=%d k=1 bias=0\nbn name=%s.bn1\nrelu name=%s.relu1\n",
             p, x, planes, p, p);
-        put(&b, "conv name=%s.conv2 out=%d k=3 s=%d p=1 bias=0\nbn name=%s.bn2\nrelu name=%s.relu2\n",
+        put(&b,
+            "conv name=%s.conv2 out=%d k=3 s=%d p=1 bias=0\nbn name=%s.bn2\nrelu name=%s.relu2\n",
             p, planes, stride, p, p);
         put(&b, "conv name=%s.conv3 out=%d k=1 bias=0\nbn name=%s.bn3\n", p, planes * exp, p);
       } else {
         put(&b, "conv name=%s.conv1 in=%s out=%d k=3 s=%d p=1 bias=0\nbn name=%s.bn1\n", p, x,
             planes, stride, p);
-        put(&b, "relu name=%s.relu1\nconv name=%s.conv2 out=%d k=3 p=1 bias=0\nbn name=%s.bn2\n",
-            p, p, planes, p);
+        put(&b, "relu name=%s.relu1\nconv name=%s.conv2 out=%d k=3 p=1 bias=0\nbn name=%s.bn2\n", p,
+            p, planes, p);
       }
       const char *last = bottleneck ? "bn3" : "bn2";
       if (stride != 1 || inplanes != planes * exp) {
@@ -145,15 +146,14 @@ static void unet_block(sbuf *b, const char *p, const char *in, int ch, int gn) {
 
 int hfc_nn_unet_config(const hfc_nn_unet_opts *o, char **text) {
   *text = NULL;
-  HFC_RETURN_ERROR_IF(o->depth < 1 || o->depth > 8, HFC_EINVAL, "unet: depth %d (1..8)",
-                      o->depth);
+  HFC_RETURN_ERROR_IF(o->depth < 1 || o->depth > 8, HFC_EINVAL, "unet: depth %d (1..8)", o->depth);
   HFC_RETURN_ERROR_IF(o->base < 1 || o->base > 4096, HFC_EINVAL, "unet: base %d", o->base);
   HFC_RETURN_ERROR_IF(o->in_channels < 1 || o->out_channels < 1, HFC_EINVAL,
                       "unet: in_channels %d, out_channels %d", o->in_channels, o->out_channels);
   int m = 1 << o->depth;
   HFC_RETURN_ERROR_IF(o->input_h < m || o->input_w < m || o->input_h % m || o->input_w % m,
-                      HFC_EINVAL, "unet: input %dx%d is not a multiple of 2^depth = %d",
-                      o->input_h, o->input_w, m);
+                      HFC_EINVAL, "unet: input %dx%d is not a multiple of 2^depth = %d", o->input_h,
+                      o->input_w, m);
   HFC_RETURN_ERROR_IF(o->group_norm < 0 || (o->group_norm > 0 && o->base % o->group_norm),
                       HFC_EINVAL, "unet: base %d is not divisible by group_norm %d", o->base,
                       o->group_norm);

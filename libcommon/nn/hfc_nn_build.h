@@ -19,10 +19,10 @@
 #include "nn/hfc_nn_net.h"
 
 typedef struct hfc_nn_resnet_opts {
-  int depth;           /* 18, 34 or 50 */
-  int width;           /* stem channels, 64 for torchvision's */
-  int in_channels;     /* 3 for RGB */
-  int n_outputs;       /* fc outputs (1000 for ImageNet); 0: no fc */
+  int depth;       /* 18, 34 or 50 */
+  int width;       /* stem channels, 64 for torchvision's */
+  int in_channels; /* 3 for RGB */
+  int n_outputs;   /* fc outputs (1000 for ImageNet); 0: no fc */
   int input_h, input_w;
 } hfc_nn_resnet_opts;
 
@@ -32,7 +32,7 @@ typedef struct hfc_nn_unet_opts {
   int in_channels;  /* 3 */
   int out_channels; /* feature maps of the output (32 in METHOD.md) */
   int input_h, input_w;
-  int group_norm;   /* 0: batch norm; > 0: group norm with this many groups */
+  int group_norm; /* 0: batch norm; > 0: group norm with this many groups */
 } hfc_nn_unet_opts;
 
 /* torchvision's resnet18 for 224x224 RGB and 1000 classes. */

@@ -70,8 +70,7 @@ static void blas_threads(const hfc_nn_conv_plan *p) {
   if (!omp_in_parallel()) openblas_set_num_threads(plan_threads(p));
 }
 
-static int ref_plan_create(const hfc_nn_conv2d_shape *s_in, int n_threads,
-                           hfc_nn_conv_plan **out) {
+static int ref_plan_create(const hfc_nn_conv2d_shape *s_in, int n_threads, hfc_nn_conv_plan **out) {
   *out = NULL;
   hfc_nn_conv2d_shape s = *s_in;
   HFC_FORWARD_IF_ERROR(hfc_nn_conv2d_shape_check(&s));
@@ -104,7 +103,7 @@ static void ref_plan_free(hfc_nn_conv_plan *p) {
 static void im2col(const hfc_nn_conv_plan *p, const float *x, float *col) {
   const hfc_nn_conv2d_shape *s = &p->s;
   int nt = plan_threads(p);
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) num_threads(nt) if ((long)p->K * p->P >= HFC__NN_PAR_MIN)
   for (int r = 0; r < p->K; r++) {
     int c = r / (s->k_h * s->k_w), i = (r / s->k_w) % s->k_h, j = r % s->k_w;
     const float *xc = x + (size_t)c * s->h_in * s->w_in;
@@ -130,7 +129,7 @@ static void col2im(const hfc_nn_conv_plan *p, const float *col, float *dx) {
   const hfc_nn_conv2d_shape *s = &p->s;
   int nt = plan_threads(p);
   int kk = s->k_h * s->k_w;
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) num_threads(nt) if ((long)p->K * p->P >= HFC__NN_PAR_MIN)
   for (int c = 0; c < p->cin_g; c++) {
     float *dxc = dx + (size_t)c * s->h_in * s->w_in;
     for (int t = 0; t < kk; t++) {
@@ -170,7 +169,8 @@ static int ref_forward(hfc_nn_conv_plan *p, const float *x, const float *w, cons
     if (b) {
       float *yn = y + n * y_img;
       int nt = plan_threads(p);
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) \
+    num_threads(nt) if ((long)s->n * s->c_out * p->P >= HFC__NN_PAR_MIN)
       for (int c = 0; c < s->c_out; c++) {
         float *yc = yn + (size_t)c * p->P;
         for (int q = 0; q < p->P; q++) yc[q] += b[c];
@@ -190,11 +190,11 @@ static int ref_backward_data(hfc_nn_conv_plan *p, const float *dy, const float *
       const float *wg = w + (size_t)g * p->cout_g * p->K;
       blas_threads(p);
       if (p->direct) {
-        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, p->K, p->P, p->cout_g, 1.0f, wg,
-                    p->K, dyg, p->P, 0.0f, dxg, p->P);
+        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, p->K, p->P, p->cout_g, 1.0f, wg, p->K,
+                    dyg, p->P, 0.0f, dxg, p->P);
       } else {
-        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, p->K, p->P, p->cout_g, 1.0f, wg,
-                    p->K, dyg, p->P, 0.0f, p->col, p->P);
+        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, p->K, p->P, p->cout_g, 1.0f, wg, p->K,
+                    dyg, p->P, 0.0f, p->col, p->P);
         memset(dxg, 0, sizeof(float) * (size_t)p->cin_g * s->h_in * s->w_in);
         col2im(p, p->col, dxg);
       }
@@ -223,7 +223,8 @@ static int ref_backward_weights(hfc_nn_conv_plan *p, const float *x, const float
   }
   if (db) {
     int nt = plan_threads(p);
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) \
+    num_threads(nt) if ((long)s->n * s->c_out * p->P >= HFC__NN_PAR_MIN)
     for (int c = 0; c < s->c_out; c++) {
       double acc = 0.0;
       for (int n = 0; n < s->n; n++) {

@@ -15,13 +15,20 @@ typedef struct {
 } kind_entry;
 
 static const kind_entry g_kinds[] = {
-    {"conv", hfc__nn_conv_create},       {"bn", hfc__nn_bn_create},
-    {"gn", hfc__nn_gn_create},           {"relu", hfc__nn_relu_create},
-    {"leakyrelu", hfc__nn_leakyrelu_create}, {"elu", hfc__nn_elu_create},
-    {"maxpool", hfc__nn_maxpool_create}, {"avgpool", hfc__nn_avgpool_create},
-    {"gap", hfc__nn_gap_create},         {"upsample", hfc__nn_upsample_create},
-    {"linear", hfc__nn_linear_create},   {"add", hfc__nn_add_create},
-    {"concat", hfc__nn_concat_create},   {"flatten", hfc__nn_flatten_create},
+    {"conv", hfc__nn_conv_create},
+    {"bn", hfc__nn_bn_create},
+    {"gn", hfc__nn_gn_create},
+    {"relu", hfc__nn_relu_create},
+    {"leakyrelu", hfc__nn_leakyrelu_create},
+    {"elu", hfc__nn_elu_create},
+    {"maxpool", hfc__nn_maxpool_create},
+    {"avgpool", hfc__nn_avgpool_create},
+    {"gap", hfc__nn_gap_create},
+    {"upsample", hfc__nn_upsample_create},
+    {"linear", hfc__nn_linear_create},
+    {"add", hfc__nn_add_create},
+    {"concat", hfc__nn_concat_create},
+    {"flatten", hfc__nn_flatten_create},
 };
 #define N_KINDS ((int)(sizeof g_kinds / sizeof g_kinds[0]))
 
@@ -76,10 +83,10 @@ int hfc__nn_opt_int(hfc_nn_layer_args *a, const char *key, int def, int lo, int 
   char *end;
   errno = 0;
   long v = strtol(o->value, &end, 10);
-  HFC_RETURN_ERROR_IF(end == o->value || *end || errno, HFC_EINVAL,
-                      "%s: %s=%s is not an integer", a->where, key, o->value);
-  HFC_RETURN_ERROR_IF(v < lo || v > hi, HFC_EINVAL, "%s: %s=%ld is not in [%d, %d]", a->where,
-                      key, v, lo, hi);
+  HFC_RETURN_ERROR_IF(end == o->value || *end || errno, HFC_EINVAL, "%s: %s=%s is not an integer",
+                      a->where, key, o->value);
+  HFC_RETURN_ERROR_IF(v < lo || v > hi, HFC_EINVAL, "%s: %s=%ld is not in [%d, %d]", a->where, key,
+                      v, lo, hi);
   *out = (int)v;
   return HFC_OK;
 }

@@ -36,7 +36,7 @@ typedef struct hfc_nn_param {
   int ndim;                   /* 0 for a scalar (num_batches_tracked), else 1..4 */
   int shape[HFC_NN_MAX_DIMS];
   size_t numel;
-  int trainable; /* 1: weight with a gradient; 0: buffer (running statistics) */
+  int trainable;       /* 1: weight with a gradient; 0: buffer (running statistics) */
   int fan_in, fan_out; /* for He/Xavier init: PyTorch's _calculate_fan_in_and_fan_out; 0 if n/a */
 } hfc_nn_param;
 

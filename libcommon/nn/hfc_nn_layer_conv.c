@@ -53,7 +53,8 @@ static int conv_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tens
 static int conv_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn_tensor *out,
                          const hfc_nn_tensor *dout, hfc_nn_tensor *din) {
   conv_state *c = st;
-  if (din[0].data) HFC_FORWARD_IF_ERROR(c->be->backward_data(c->plan, dout->data, c->w, din[0].data));
+  if (din[0].data)
+    HFC_FORWARD_IF_ERROR(c->be->backward_data(c->plan, dout->data, c->w, din[0].data));
   HFC_FORWARD_IF_ERROR(
       c->be->backward_weights(c->plan, in[0].data, dout->data, c->tw, c->b ? c->tb : NULL));
   for (size_t i = 0; i < c->n_w; i++) c->gw[i] += c->tw[i];
@@ -84,8 +85,8 @@ static void conv_free(void *st) {
   free(c);
 }
 
-static const hfc_nn_layer_ops conv_ops = {"conv", conv_setup, conv_forward, conv_backward,
-                                          conv_params, conv_free};
+static const hfc_nn_layer_ops conv_ops = {"conv",        conv_setup,  conv_forward,
+                                          conv_backward, conv_params, conv_free};
 
 int hfc__nn_conv_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
   int rc = HFC_OK;
@@ -115,8 +116,9 @@ int hfc__nn_conv_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
   const char *be = hfc__nn_opt_str(a, "backend", NULL);
   if (s->c_out == 0) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: conv needs out=<channels>", a->where);
   c->be = be ? hfc_nn_conv_backend_find(be) : hfc_nn_conv_backend_default();
-  if (!c->be) HFC_FAIL_GOTO(rc, fail, HFC_EUNSUPPORTED, "%s: conv backend '%s' is not in this build",
-                            a->where, be);
+  if (!c->be)
+    HFC_FAIL_GOTO(rc, fail, HFC_EUNSUPPORTED, "%s: conv backend '%s' is not in this build",
+                  a->where, be);
   s->n = 1;
   s->c_in = a->in[0].shape[1];
   s->h_in = a->in[0].shape[2];

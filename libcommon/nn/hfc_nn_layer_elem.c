@@ -26,8 +26,7 @@ static int same_setup(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor
   return HFC_OK;
 }
 
-static int act_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out,
-                       int train) {
+static int act_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out, int train) {
   const elem_state *s = st;
   const float *x = in[0].data;
   float *y = out->data;
@@ -35,15 +34,15 @@ static int act_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tenso
   float al = s->alpha;
   switch (s->op) {
     case ACT_RELU:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long i = 0; i < n; i++) y[i] = x[i] > 0.0f ? x[i] : 0.0f;
       break;
     case ACT_LEAKY:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long i = 0; i < n; i++) y[i] = x[i] > 0.0f ? x[i] : al * x[i];
       break;
     default:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long i = 0; i < n; i++) y[i] = x[i] > 0.0f ? x[i] : al * expm1f(x[i]);
       break;
   }
@@ -60,27 +59,27 @@ static int act_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_n
   float al = s->alpha;
   switch (s->op) {
     case ACT_RELU:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long i = 0; i < n; i++) dx[i] = x[i] > 0.0f ? dy[i] : 0.0f;
       break;
     case ACT_LEAKY:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long i = 0; i < n; i++) dx[i] = x[i] > 0.0f ? dy[i] : al * dy[i];
       break;
     default: /* d/dx alpha (e^x - 1) = alpha e^x = y + alpha */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long i = 0; i < n; i++) dx[i] = x[i] > 0.0f ? dy[i] : dy[i] * (y[i] + al);
       break;
   }
   return HFC_OK;
 }
 
-static const hfc_nn_layer_ops relu_ops = {"relu", same_setup, act_forward, act_backward, NULL,
-                                          elem_free};
-static const hfc_nn_layer_ops leaky_ops = {"leakyrelu", same_setup, act_forward, act_backward,
-                                           NULL, elem_free};
-static const hfc_nn_layer_ops elu_ops = {"elu", same_setup, act_forward, act_backward, NULL,
-                                         elem_free};
+static const hfc_nn_layer_ops relu_ops = {"relu",       same_setup, act_forward,
+                                          act_backward, NULL,       elem_free};
+static const hfc_nn_layer_ops leaky_ops = {"leakyrelu",  same_setup, act_forward,
+                                           act_backward, NULL,       elem_free};
+static const hfc_nn_layer_ops elu_ops = {"elu",        same_setup, act_forward,
+                                         act_backward, NULL,       elem_free};
 
 static int make(hfc_nn_layer_args *a, hfc_nn_layer *out, const hfc_nn_layer_ops *ops, int op,
                 int n_in_exact, const char *alpha_key, float alpha_def) {
@@ -122,11 +121,10 @@ static int add_setup(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor 
   return same_setup(st, n_in, in, out, ws);
 }
 
-static int add_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out,
-                       int train) {
+static int add_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out, int train) {
   long n = (long)out->numel;
   float *y = out->data;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
   for (long i = 0; i < n; i++) {
     float v = in[0].data[i];
     for (int k = 1; k < n_in; k++) v += in[k].data[i];
@@ -142,12 +140,12 @@ static int add_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_n
   return HFC_OK;
 }
 
-static const hfc_nn_layer_ops add_ops = {"add", add_setup, add_forward, add_backward, NULL,
-                                         elem_free};
+static const hfc_nn_layer_ops add_ops = {"add",        add_setup, add_forward,
+                                         add_backward, NULL,      elem_free};
 
 int hfc__nn_add_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
-  HFC_RETURN_ERROR_IF(a->n_in < 2, HFC_EINVAL, "%s: add needs at least 2 inputs, got %d",
-                      a->where, a->n_in);
+  HFC_RETURN_ERROR_IF(a->n_in < 2, HFC_EINVAL, "%s: add needs at least 2 inputs, got %d", a->where,
+                      a->n_in);
   for (int i = 1; i < a->n_in; i++)
     HFC_RETURN_ERROR_IF(!hfc_nn_tensor_same_shape(&a->in[0], &a->in[i]), HFC_EINVAL,
                         "%s: add: input %d has a different shape from input 0", a->where, i);
@@ -182,7 +180,7 @@ static int concat_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_te
                           int train) {
   int N = out->shape[0];
   size_t o_inner = inner_size(out);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)out->numel >= HFC__NN_PAR_MIN)
   for (int n = 0; n < N; n++) {
     size_t off = 0;
     for (int k = 0; k < n_in; k++) {
@@ -194,25 +192,25 @@ static int concat_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_te
   return HFC_OK;
 }
 
-static int concat_backward(void *st, int n_in, const hfc_nn_tensor *in,
-                           const hfc_nn_tensor *out, const hfc_nn_tensor *dout,
-                           hfc_nn_tensor *din) {
+static int concat_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn_tensor *out,
+                           const hfc_nn_tensor *dout, hfc_nn_tensor *din) {
   int N = out->shape[0];
   size_t o_inner = inner_size(out);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)out->numel >= HFC__NN_PAR_MIN)
   for (int n = 0; n < N; n++) {
     size_t off = 0;
     for (int k = 0; k < n_in; k++) {
       size_t m = inner_size(&in[k]);
-      if (din[k].data) memcpy(din[k].data + n * m, dout->data + n * o_inner + off, sizeof(float) * m);
+      if (din[k].data)
+        memcpy(din[k].data + n * m, dout->data + n * o_inner + off, sizeof(float) * m);
       off += m;
     }
   }
   return HFC_OK;
 }
 
-static const hfc_nn_layer_ops concat_ops = {"concat", concat_setup, concat_forward,
-                                            concat_backward, NULL, elem_free};
+static const hfc_nn_layer_ops concat_ops = {"concat",        concat_setup, concat_forward,
+                                            concat_backward, NULL,         elem_free};
 
 int hfc__nn_concat_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
   HFC_RETURN_ERROR_IF(a->n_in < 1, HFC_EINVAL, "%s: concat needs inputs", a->where);
@@ -241,15 +239,14 @@ static int flatten_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_t
   return HFC_OK;
 }
 
-static int flatten_backward(void *st, int n_in, const hfc_nn_tensor *in,
-                            const hfc_nn_tensor *out, const hfc_nn_tensor *dout,
-                            hfc_nn_tensor *din) {
+static int flatten_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn_tensor *out,
+                            const hfc_nn_tensor *dout, hfc_nn_tensor *din) {
   if (din[0].data) memcpy(din[0].data, dout->data, sizeof(float) * dout->numel);
   return HFC_OK;
 }
 
-static const hfc_nn_layer_ops flatten_ops = {"flatten", flatten_setup, flatten_forward,
-                                             flatten_backward, NULL, elem_free};
+static const hfc_nn_layer_ops flatten_ops = {"flatten",        flatten_setup, flatten_forward,
+                                             flatten_backward, NULL,          elem_free};
 
 int hfc__nn_flatten_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
   return make(a, out, &flatten_ops, OP_FLATTEN, 1, NULL, 0.0f);

@@ -52,8 +52,8 @@ static int linear_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_te
       memset(y + (size_t)n * s->out, 0, sizeof(float) * (size_t)s->out);
   }
   blas_threads();
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, s->n, s->out, s->in, 1.0f, in[0].data,
-              s->in, s->w, s->in, 1.0f, y, s->out);
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, s->n, s->out, s->in, 1.0f, in[0].data, s->in,
+              s->w, s->in, 1.0f, y, s->out);
   return HFC_OK;
 }
 
@@ -86,7 +86,7 @@ static int linear_params(void *st, hfc_nn_param *p, int cap) {
   return 2;
 }
 
-static const hfc_nn_layer_ops linear_ops = {"linear", linear_setup, linear_forward,
+static const hfc_nn_layer_ops linear_ops = {"linear",        linear_setup,  linear_forward,
                                             linear_backward, linear_params, linear_free};
 
 int hfc__nn_linear_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {

@@ -82,8 +82,7 @@ static int norm_params(void *st, hfc_nn_param *p, int cap) {
 
 /* ---- batch norm ---- */
 
-static int bn_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out,
-                      int train) {
+static int bn_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out, int train) {
   norm_state *s = st;
   const float *x = in[0].data;
   float *y = out->data;
@@ -92,7 +91,7 @@ static int bn_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor
   HFC_RETURN_ERROR_IF(train && M < 2, HFC_EINVAL,
                       "bn: training needs more than one value per channel (got %zu)", M);
   s->last_train = train;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)in[0].numel >= HFC__NN_PAR_MIN)
   for (int c = 0; c < C; c++) {
     double mean, var;
     if (train) {
@@ -112,8 +111,8 @@ static int bn_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor
       }
       var = acc2 / (double)M;
       s->rm[c] = (float)((1.0 - s->momentum) * s->rm[c] + s->momentum * mean);
-      s->rv[c] = (float)((1.0 - s->momentum) * s->rv[c] +
-                         s->momentum * var * (double)M / (double)(M - 1));
+      s->rv[c] =
+          (float)((1.0 - s->momentum) * s->rv[c] + s->momentum * var * (double)M / (double)(M - 1));
     } else {
       mean = s->rm[c];
       var = s->rv[c];
@@ -139,7 +138,7 @@ static int bn_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn
   float *dx = din[0].data;
   int C = s->C, S = s->S, N = s->n;
   double M = (double)N * S;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)in[0].numel >= HFC__NN_PAR_MIN)
   for (int c = 0; c < C; c++) {
     float m = s->mean[c], is = s->invstd[c];
     double sdy = 0.0, sdyx = 0.0;
@@ -170,14 +169,13 @@ static int bn_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn
 
 /* ---- group norm ---- */
 
-static int gn_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out,
-                      int train) {
+static int gn_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out, int train) {
   norm_state *s = st;
   const float *x = in[0].data;
   float *y = out->data;
   int G = s->groups, Cg = s->C / G, S = s->S;
   size_t M = (size_t)Cg * S;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)in[0].numel >= HFC__NN_PAR_MIN)
   for (int ng = 0; ng < s->n * G; ng++) {
     const float *xg = x + (size_t)ng * M; /* a group's channels are contiguous in NCHW */
     float *yg = y + (size_t)ng * M;
@@ -207,7 +205,7 @@ static int gn_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn
   float *dx = din[0].data;
   int G = s->groups, C = s->C, Cg = C / G, S = s->S, N = s->n;
   size_t M = (size_t)Cg * S;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)in[0].numel >= HFC__NN_PAR_MIN)
   for (int c = 0; c < C; c++) {
     double sdy = 0.0, sdyx = 0.0;
     for (int n = 0; n < N; n++) {
@@ -223,7 +221,7 @@ static int gn_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn
     s->gw[c] += (float)sdyx;
   }
   if (!dx) return HFC_OK;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)in[0].numel >= HFC__NN_PAR_MIN)
   for (int ng = 0; ng < N * G; ng++) {
     const float *xg = x + (size_t)ng * M, *dyg = dy + (size_t)ng * M;
     float *dxg = dx + (size_t)ng * M;
@@ -251,10 +249,10 @@ static int gn_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_nn
   return HFC_OK;
 }
 
-static const hfc_nn_layer_ops bn_ops = {"bn", norm_setup, bn_forward, bn_backward, norm_params,
-                                        norm_free};
-static const hfc_nn_layer_ops gn_ops = {"gn", norm_setup, gn_forward, gn_backward, norm_params,
-                                        norm_free};
+static const hfc_nn_layer_ops bn_ops = {"bn",        norm_setup,  bn_forward,
+                                        bn_backward, norm_params, norm_free};
+static const hfc_nn_layer_ops gn_ops = {"gn",        norm_setup,  gn_forward,
+                                        gn_backward, norm_params, norm_free};
 
 static int norm_create(hfc_nn_layer_args *a, hfc_nn_layer *out, int is_gn) {
   int rc = HFC_OK;
@@ -278,13 +276,15 @@ static int norm_create(hfc_nn_layer_args *a, hfc_nn_layer *out, int is_gn) {
       HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: bn: momentum=%g is not in [0, 1]", a->where,
                     (double)s->momentum);
   }
-  if (!(s->eps > 0.0f)) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: %s: eps must be > 0", a->where, kind);
+  if (!(s->eps > 0.0f))
+    HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: %s: eps must be > 0", a->where, kind);
   size_t C = (size_t)s->C;
   s->w = hfc__nn_malloc(C, sizeof(float));
   s->gw = hfc__nn_calloc(C, sizeof(float));
   s->b = hfc__nn_calloc(C, sizeof(float));
   s->gb = hfc__nn_calloc(C, sizeof(float));
-  if (!s->w || !s->gw || !s->b || !s->gb) HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", a->where);
+  if (!s->w || !s->gw || !s->b || !s->gb)
+    HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", a->where);
   for (size_t i = 0; i < C; i++) s->w[i] = 1.0f;
   if (!is_gn) {
     s->rm = hfc__nn_calloc(C, sizeof(float));

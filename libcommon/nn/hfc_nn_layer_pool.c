@@ -92,7 +92,8 @@ static int pool_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tens
   pool_state *s = st;
   int planes = s->N * s->C;
   size_t in_plane = (size_t)s->H * s->W, out_plane = (size_t)s->OH * s->OW;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)planes * (long)(in_plane + out_plane) >= \
+                                              HFC__NN_PAR_MIN)
   for (int pl = 0; pl < planes; pl++) {
     const float *x = in[0].data + pl * in_plane;
     float *y = out->data + pl * out_plane;
@@ -154,7 +155,8 @@ static int pool_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_
   if (!din[0].data) return HFC_OK;
   int planes = s->N * s->C;
   size_t in_plane = (size_t)s->H * s->W, out_plane = (size_t)s->OH * s->OW;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if ((long)planes * (long)(in_plane + out_plane) >= \
+                                              HFC__NN_PAR_MIN)
   for (int pl = 0; pl < planes; pl++) {
     float *dx = din[0].data + pl * in_plane;
     const float *dy = dout->data + pl * out_plane;
@@ -205,14 +207,14 @@ static int pool_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_
   return HFC_OK;
 }
 
-static const hfc_nn_layer_ops maxpool_ops = {"maxpool", pool_setup, pool_forward, pool_backward,
-                                             NULL, pool_free};
-static const hfc_nn_layer_ops avgpool_ops = {"avgpool", pool_setup, pool_forward, pool_backward,
-                                             NULL, pool_free};
-static const hfc_nn_layer_ops gap_ops = {"gap", pool_setup, pool_forward, pool_backward, NULL,
-                                         pool_free};
-static const hfc_nn_layer_ops upsample_ops = {"upsample", pool_setup, pool_forward,
-                                              pool_backward, NULL, pool_free};
+static const hfc_nn_layer_ops maxpool_ops = {"maxpool",     pool_setup, pool_forward,
+                                             pool_backward, NULL,       pool_free};
+static const hfc_nn_layer_ops avgpool_ops = {"avgpool",     pool_setup, pool_forward,
+                                             pool_backward, NULL,       pool_free};
+static const hfc_nn_layer_ops gap_ops = {"gap",         pool_setup, pool_forward,
+                                         pool_backward, NULL,       pool_free};
+static const hfc_nn_layer_ops upsample_ops = {"upsample",    pool_setup, pool_forward,
+                                              pool_backward, NULL,       pool_free};
 
 static int finish(hfc_nn_layer_args *a, hfc_nn_layer *out, const hfc_nn_layer_ops *ops,
                   pool_state *s) {
@@ -232,8 +234,8 @@ static int finish(hfc_nn_layer_args *a, hfc_nn_layer *out, const hfc_nn_layer_op
 static int pool_create(hfc_nn_layer_args *a, hfc_nn_layer *out, int op) {
   int rc = HFC_OK, k, st, pd;
   const hfc_nn_layer_ops *ops = op == P_MAX ? &maxpool_ops : &avgpool_ops;
-  HFC_RETURN_ERROR_IF(a->n_in != 1 || a->in[0].ndim != 4, HFC_EINVAL,
-                      "%s: %s takes one NCHW input", a->where, ops->kind);
+  HFC_RETURN_ERROR_IF(a->n_in != 1 || a->in[0].ndim != 4, HFC_EINVAL, "%s: %s takes one NCHW input",
+                      a->where, ops->kind);
   pool_state *s = hfc__nn_calloc(1, sizeof *s);
   if (!s) return HFC_ENOMEM;
   s->op = op;
@@ -247,7 +249,8 @@ static int pool_create(hfc_nn_layer_args *a, hfc_nn_layer *out, int op) {
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "p", 0, 0, BIG, &pd), fail);
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "ph", pd, 0, BIG, &s->ph), fail);
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "pw", pd, 0, BIG, &s->pw), fail);
-  if (op == P_AVG) HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "count_pad", 1, 0, 1, &s->count_pad), fail);
+  if (op == P_AVG)
+    HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "count_pad", 1, 0, 1, &s->count_pad), fail);
   if (s->ph > s->kh / 2 || s->pw > s->kw / 2)
     HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: %s: padding %dx%d exceeds half the kernel %dx%d",
                   a->where, ops->kind, s->ph, s->pw, s->kh, s->kw);
@@ -290,8 +293,8 @@ int hfc__nn_upsample_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
   }
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "h", 0, 0, 1 << 16, &s->oh_req), fail);
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "w", 0, 0, 1 << 16, &s->ow_req), fail);
-  HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "scale", (s->oh_req || s->ow_req) ? 0 : 2, 0, 64, &s->scale),
-                 fail);
+  HFC_CHECK_GOTO(
+      rc, hfc__nn_opt_int(a, "scale", (s->oh_req || s->ow_req) ? 0 : 2, 0, 64, &s->scale), fail);
   if (s->scale == 0 && (s->oh_req < 1 || s->ow_req < 1))
     HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: upsample needs scale=<k> or both h= and w=", a->where);
   if (s->scale && (s->oh_req || s->ow_req))

@@ -22,7 +22,7 @@ typedef struct net_node {
   char name[HFC_NN_NAME_MAX];
   hfc_nn_layer layer;
   int n_in;
-  int *in_val;         /* owned: value index of each input (0 = the network input) */
+  int *in_val;          /* owned: value index of each input (0 = the network input) */
   hfc_nn_tensor *in_t;  /* owned [n_in]: the inputs as views, refreshed each pass */
   hfc_nn_tensor *din_t; /* owned [n_in] */
   hfc_nn_tensor shape1; /* output shape at batch 1 (build time) */
@@ -42,7 +42,7 @@ struct hfc_nn_net {
   hfc_nn_param *params;
   int n_params, cap_params;
   hfc_nn_arena *arena;
-  int ready;                  /* laid out for setup_shape */
+  int ready; /* laid out for setup_shape */
   int setup_shape[HFC_NN_MAX_DIMS];
   int forwarded;
   int want_input_grad;
@@ -132,12 +132,12 @@ int hfc_nn_net_add(hfc_nn_net *net, const char *kind, const char *name, const ch
   }
   HFC_RETURN_ERROR_IF(strlen(name) >= HFC_NN_NAME_MAX - 24, HFC_EINVAL, "%s: name '%s' is too long",
                       wh, name);
-  HFC_RETURN_ERROR_IF(find_value(net, name) >= 0, HFC_EINVAL,
-                      "%s: name '%s' is already used", wh, name);
+  HFC_RETURN_ERROR_IF(find_value(net, name) >= 0, HFC_EINVAL, "%s: name '%s' is already used", wh,
+                      name);
   for (const char *c = name; *c; c++)
     HFC_RETURN_ERROR_IF(!(isalnum((unsigned char)*c) || *c == '_' || *c == '.' || *c == '-'),
-                        HFC_EINVAL, "%s: name '%s' has a character other than [A-Za-z0-9_.-]",
-                        wh, name);
+                        HFC_EINVAL, "%s: name '%s' has a character other than [A-Za-z0-9_.-]", wh,
+                        name);
   if (net->n_nodes == net->cap_nodes) {
     int nc = net->cap_nodes ? 2 * net->cap_nodes : 16;
     net_node *nn = hfc_realloc_array(net->nodes, (size_t)nc, sizeof *nn);
@@ -152,7 +152,8 @@ int hfc_nn_net_add(hfc_nn_net *net, const char *kind, const char *name, const ch
   nd.in_val = hfc__nn_malloc((size_t)nd.n_in, sizeof(int));
   nd.in_t = hfc__nn_calloc((size_t)nd.n_in, sizeof(hfc_nn_tensor));
   nd.din_t = hfc__nn_calloc((size_t)nd.n_in, sizeof(hfc_nn_tensor));
-  if (!nd.in_val || !nd.in_t || !nd.din_t) HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", wh);
+  if (!nd.in_val || !nd.in_t || !nd.din_t)
+    HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", wh);
   if (n_inputs > 0) {
     for (int k = 0; k < n_inputs; k++) {
       nd.in_val[k] = find_value(net, inputs[k]);
@@ -315,8 +316,7 @@ int hfc_nn_net_forward(hfc_nn_net *net, const hfc_nn_tensor *x, int train,
                        const hfc_nn_tensor **y) {
   HFC_RETURN_ERROR_IF(net->n_nodes == 0, HFC_EINVAL, "network has no layers");
   HFC_RETURN_ERROR_IF(x->ndim != net->in_shape1.ndim, HFC_EMISMATCH,
-                      "network input has %d dimensions, expected %d", x->ndim,
-                      net->in_shape1.ndim);
+                      "network input has %d dimensions, expected %d", x->ndim, net->in_shape1.ndim);
   for (int d = 1; d < x->ndim; d++)
     HFC_RETURN_ERROR_IF(x->shape[d] != net->in_shape1.shape[d], HFC_EMISMATCH,
                         "network input has size %d in dimension %d, expected %d", x->shape[d], d,
@@ -374,7 +374,7 @@ int hfc_nn_net_backward(hfc_nn_net *net, const float *dy) {
       float *g = net->grad[v].data, *s = nd->din_t[k].data;
       if (!g || s == g) continue;
       long n = (long)net->grad[v].numel;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= HFC__NN_PAR_MIN)
       for (long j = 0; j < n; j++) g[j] += s[j];
     }
   }
@@ -444,15 +444,18 @@ int hfc_nn_net_parse(const char *text, const char *source, hfc_nn_net **out) {
       }
     }
     if (in_list) {
-      if (n_inputs) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: inputs given both by in= and by position", where);
+      if (n_inputs)
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: inputs given both by in= and by position", where);
       for (char *p = strtok((char *)in_list, ","); p; p = strtok(NULL, ",")) {
-        if (n_inputs == MAX_TOKENS) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: too many inputs", where);
+        if (n_inputs == MAX_TOKENS)
+          HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: too many inputs", where);
         inputs[n_inputs++] = p;
       }
     }
     if (strcmp(kind, "input") == 0) {
       if (net) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: a second 'input' line", where);
-      if (n_inputs || name) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input takes only c= h= w= or f=", where);
+      if (n_inputs || name)
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input takes only c= h= w= or f=", where);
       int shape[3] = {0, 0, 0}, ndim = 0;
       const char *keys[4] = {"c", "h", "w", "f"};
       int have[4] = {0, 0, 0, 0};
@@ -460,27 +463,32 @@ int hfc_nn_net_parse(const char *text, const char *source, hfc_nn_net **out) {
         int which = -1;
         for (int j = 0; j < 4; j++)
           if (strcmp(opts[k].key, keys[j]) == 0) which = j;
-        if (which < 0) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input: unknown option '%s'", where, opts[k].key);
+        if (which < 0)
+          HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input: unknown option '%s'", where, opts[k].key);
         char *end;
         long v = strtol(opts[k].value, &end, 10);
         if (*end || v < 1 || v > (1 << 20))
-          HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input: %s=%s is not a size in [1, 1048576]", where,
-                        opts[k].key, opts[k].value);
+          HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input: %s=%s is not a size in [1, 1048576]",
+                        where, opts[k].key, opts[k].value);
         have[which] = 1;
-        if (which < 3) shape[which] = (int)v;
-        else shape[0] = (int)v;
+        if (which < 3)
+          shape[which] = (int)v;
+        else
+          shape[0] = (int)v;
       }
       if (have[3] && !have[0] && !have[1] && !have[2]) {
         ndim = 1;
       } else if (!have[3] && have[0] && have[1] && have[2]) {
         ndim = 3;
       } else {
-        HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input needs c= h= w= (images) or f= (vectors)", where);
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: input needs c= h= w= (images) or f= (vectors)",
+                      where);
       }
       HFC_CHECK_GOTO(rc, hfc_nn_net_create(ndim, shape, &net), out);
       continue;
     }
-    if (!net) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: the first line must be 'input c= h= w='", where);
+    if (!net)
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: the first line must be 'input c= h= w='", where);
     if (strcmp(kind, "output") == 0) {
       const char *o = name ? name : (n_inputs == 1 ? inputs[0] : NULL);
       if (!o || n_opts || (name && n_inputs))

@@ -51,8 +51,7 @@ void hfc_nn_net_init_default(hfc_nn_net *net, uint64_t seed);
 
 /* Forward pass. x: {n, sample_shape...}, borrowed until the next forward (backward reads it).
  * *y is borrowed, valid until the next forward. train selects batch statistics in bn. */
-int hfc_nn_net_forward(hfc_nn_net *net, const hfc_nn_tensor *x, int train,
-                       const hfc_nn_tensor **y);
+int hfc_nn_net_forward(hfc_nn_net *net, const hfc_nn_tensor *x, int train, const hfc_nn_tensor **y);
 /* Backward pass from dy = dL/dy (the output's shape, numel floats): adds every parameter's
  * gradient into its grad. Needs a forward with the same input first. */
 int hfc_nn_net_backward(hfc_nn_net *net, const float *dy);

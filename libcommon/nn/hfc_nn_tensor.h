@@ -2,8 +2,8 @@
  *
  * A tensor is plain data: `data` points at numel floats, contiguous, row-major over shape[0..ndim).
  * For images shape is {n, c, h, w}; a linear layer's output is {n, features}. A tensor either owns
- * its data (owned = 1: hfc_nn_tensor_alloc, released by hfc_nn_tensor_free) or is a view (owned = 0:
- * the data belongs to someone else, an arena or a caller's buffer, and hfc_nn_tensor_free only
+ * its data (owned = 1: hfc_nn_tensor_alloc, released by hfc_nn_tensor_free) or is a view (owned =
+ * 0: the data belongs to someone else, an arena or a caller's buffer, and hfc_nn_tensor_free only
  * forgets it).
  *
  * Allocation accounting: every allocation the nn module makes (tensors, arena blocks, layer state,
@@ -17,10 +17,10 @@
 #define HFC_NN_MAX_DIMS 4
 
 typedef struct hfc_nn_tensor {
-  float *data;                 /* owned when owned != 0, else borrowed; NULL for a shape only */
-  int ndim;                    /* 1..HFC_NN_MAX_DIMS */
-  int shape[HFC_NN_MAX_DIMS];  /* shape[0] is the batch for activations */
-  size_t numel;                /* product of shape[0..ndim) */
+  float *data;                /* owned when owned != 0, else borrowed; NULL for a shape only */
+  int ndim;                   /* 1..HFC_NN_MAX_DIMS */
+  int shape[HFC_NN_MAX_DIMS]; /* shape[0] is the batch for activations */
+  size_t numel;               /* product of shape[0..ndim) */
   int owned;
 } hfc_nn_tensor;
 
@@ -53,6 +53,10 @@ size_t hfc_nn_arena_reserved(const hfc_nn_arena *a);
 
 /* Number of allocations the nn module has made in this process (monotonic, all threads). */
 unsigned long long hfc_nn_alloc_count(void);
+
+/* Internal: OpenMP loops over fewer elements than this run on one thread, because fork/join and
+ * spin-waiting cost more than the work (badly so on a loaded machine). */
+#define HFC__NN_PAR_MIN 32768L
 
 /* Internal: counted versions of hfc_malloc_array / hfc_calloc_array (free with free()). */
 void *hfc__nn_malloc(size_t n, size_t size);

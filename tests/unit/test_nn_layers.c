@@ -142,8 +142,8 @@ typedef struct {
 
 static void run_cases(const gc_case *cases, int n) {
   for (int i = 0; i < n; i++) {
-    double e = gradcheck(cases[i].cfg, cases[i].batch, cases[i].train, cases[i].xmode,
-                         (unsigned)i + 1);
+    double e =
+        gradcheck(cases[i].cfg, cases[i].batch, cases[i].train, cases[i].xmode, (unsigned)i + 1);
     char label[61];
     snprintf(label, sizeof label, "%s", strchr(cases[i].cfg, '\n') + 1);
     for (char *q = label; *q; q++)
@@ -157,12 +157,12 @@ static void test_grad_conv(void **state) {
   (void)state;
   static const gc_case cases[] = {
       {"input c=3 h=6 w=6\nconv out=4 k=3 p=1", 2, 1, X_UNIFORM},
-      {"input c=2 h=7 w=5\nconv out=3 k=3 s=2 p=2", 2, 1, X_UNIFORM},           /* pad > k/2 */
+      {"input c=2 h=7 w=5\nconv out=3 k=3 s=2 p=2", 2, 1, X_UNIFORM}, /* pad > k/2 */
       {"input c=2 h=9 w=8\nconv out=2 kh=3 kw=2 d=2 p=1 sw=2 bias=0", 1, 1, X_UNIFORM},
-      {"input c=4 h=5 w=5\nconv out=4 k=3 g=4 p=1 bias=0", 2, 1, X_UNIFORM},  /* depthwise */
-      {"input c=4 h=6 w=5\nconv out=6 k=3 g=2 s=2 p=1", 1, 1, X_UNIFORM},     /* groups */
-      {"input c=3 h=4 w=3\nconv out=5 k=1", 3, 1, X_UNIFORM},                 /* 1x1 direct */
-      {"input c=4 h=5 w=5\nconv out=2 k=1 s=2 g=2", 1, 1, X_UNIFORM},         /* 1x1 strided */
+      {"input c=4 h=5 w=5\nconv out=4 k=3 g=4 p=1 bias=0", 2, 1, X_UNIFORM}, /* depthwise */
+      {"input c=4 h=6 w=5\nconv out=6 k=3 g=2 s=2 p=1", 1, 1, X_UNIFORM},    /* groups */
+      {"input c=3 h=4 w=3\nconv out=5 k=1", 3, 1, X_UNIFORM},                /* 1x1 direct */
+      {"input c=4 h=5 w=5\nconv out=2 k=1 s=2 g=2", 1, 1, X_UNIFORM},        /* 1x1 strided */
   };
   run_cases(cases, (int)(sizeof cases / sizeof cases[0]));
 }
@@ -170,9 +170,9 @@ static void test_grad_conv(void **state) {
 static void test_grad_norm(void **state) {
   (void)state;
   static const gc_case cases[] = {
-      {"input c=3 h=4 w=5\nbn", 3, 1, X_UNIFORM},          /* through batch statistics */
-      {"input f=4\nbn", 5, 1, X_UNIFORM},                  /* BatchNorm1d */
-      {"input c=3 h=4 w=5\nbn", 2, 0, X_UNIFORM},          /* eval: running statistics */
+      {"input c=3 h=4 w=5\nbn", 3, 1, X_UNIFORM}, /* through batch statistics */
+      {"input f=4\nbn", 5, 1, X_UNIFORM},         /* BatchNorm1d */
+      {"input c=3 h=4 w=5\nbn", 2, 0, X_UNIFORM}, /* eval: running statistics */
       {"input c=4 h=3 w=3\ngn groups=2", 2, 1, X_UNIFORM},
       {"input c=6 h=2 w=3\ngn groups=6", 1, 0, X_UNIFORM}, /* one channel per group */
   };
@@ -277,7 +277,7 @@ static double loss_fd(int kind, unsigned seed) {
   for (int i = 0; i < N; i++) {
     t[i] = (float)rnd(&r);
     double d = rnd(&r) * 2.0;
-    if (fabs(d) < 0.05) d = 0.05;                        /* L1 kink */
+    if (fabs(d) < 0.05) d = 0.05;                         /* L1 kink */
     if (kind == 2 && fabs(fabs(d) - 0.7) < 0.05) d = 0.5; /* Huber's joint */
     p[i] = t[i] + (float)d;
   }
@@ -291,13 +291,19 @@ static double loss_fd(int kind, unsigned seed) {
   for (int i = 0; i < N; i++) {
     float keep = p[i], lp, lm;
     p[i] = keep + FD_EPS;
-    if (kind == 0) hfc_nn_loss_mse(p, t, N, 1.0f, &lp, NULL);
-    else if (kind == 1) hfc_nn_loss_l1(p, t, N, 1.0f, &lp, NULL);
-    else hfc_nn_loss_huber(p, t, N, 0.7f, 1.0f, &lp, NULL);
+    if (kind == 0)
+      hfc_nn_loss_mse(p, t, N, 1.0f, &lp, NULL);
+    else if (kind == 1)
+      hfc_nn_loss_l1(p, t, N, 1.0f, &lp, NULL);
+    else
+      hfc_nn_loss_huber(p, t, N, 0.7f, 1.0f, &lp, NULL);
     p[i] = keep - FD_EPS;
-    if (kind == 0) hfc_nn_loss_mse(p, t, N, 1.0f, &lm, NULL);
-    else if (kind == 1) hfc_nn_loss_l1(p, t, N, 1.0f, &lm, NULL);
-    else hfc_nn_loss_huber(p, t, N, 0.7f, 1.0f, &lm, NULL);
+    if (kind == 0)
+      hfc_nn_loss_mse(p, t, N, 1.0f, &lm, NULL);
+    else if (kind == 1)
+      hfc_nn_loss_l1(p, t, N, 1.0f, &lm, NULL);
+    else
+      hfc_nn_loss_huber(p, t, N, 0.7f, 1.0f, &lm, NULL);
     p[i] = keep;
     double fd = ((double)lp - (double)lm) / (2.0 * FD_EPS);
     num += (g[i] - fd) * (g[i] - fd);
@@ -330,10 +336,14 @@ static void test_losses(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_grad_conv),        cmocka_unit_test(test_grad_norm),
-      cmocka_unit_test(test_grad_activations), cmocka_unit_test(test_grad_pool),
-      cmocka_unit_test(test_grad_linear_and_graph), cmocka_unit_test(test_maxpool_ties),
-      cmocka_unit_test(test_bn_running_stats), cmocka_unit_test(test_losses),
+      cmocka_unit_test(test_grad_conv),
+      cmocka_unit_test(test_grad_norm),
+      cmocka_unit_test(test_grad_activations),
+      cmocka_unit_test(test_grad_pool),
+      cmocka_unit_test(test_grad_linear_and_graph),
+      cmocka_unit_test(test_maxpool_ties),
+      cmocka_unit_test(test_bn_running_stats),
+      cmocka_unit_test(test_losses),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

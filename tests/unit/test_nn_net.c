@@ -29,9 +29,10 @@ static void test_resnet_names(void **state) {
   /* torchvision.models.resnet18().state_dict(): 122 entries, 11689512 trainable values. */
   assert_int_equal(hfc_nn_net_n_params(net), 122);
   assert_int_equal((long)n_trainable(net), 11689512L);
-  static const char *first[] = {"conv1.weight", "bn1.weight", "bn1.bias", "bn1.running_mean",
-                                "bn1.running_var", "bn1.num_batches_tracked",
-                                "layer1.0.conv1.weight", "layer1.0.bn1.weight"};
+  static const char *first[] = {
+      "conv1.weight",          "bn1.weight",         "bn1.bias",
+      "bn1.running_mean",      "bn1.running_var",    "bn1.num_batches_tracked",
+      "layer1.0.conv1.weight", "layer1.0.bn1.weight"};
   for (int i = 0; i < 8; i++) assert_string_equal(hfc_nn_net_param(net, i)->name, first[i]);
   assert_string_equal(hfc_nn_net_param(net, 120)->name, "fc.weight");
   assert_string_equal(hfc_nn_net_param(net, 121)->name, "fc.bias");
@@ -76,7 +77,8 @@ static void test_unet_shapes(void **state) {
   assert_int_equal(s->shape[3], 256);
   assert_non_null(hfc_nn_net_find_param(net, "enc4.conv2.weight"));
   assert_int_equal(hfc_nn_net_find_param(net, "enc4.conv2.weight")->shape[0], 512);
-  assert_int_equal(hfc_nn_net_find_param(net, "dec0.conv1.weight")->shape[1], 96); /* 64 upsampled + 32 skip */
+  assert_int_equal(hfc_nn_net_find_param(net, "dec0.conv1.weight")->shape[1],
+                   96); /* 64 upsampled + 32 skip */
   assert_int_equal(hfc_nn_net_find_param(net, "head.bias")->numel, 32);
   hfc_nn_net_free(net);
 
@@ -161,8 +163,7 @@ static void test_config_file_roundtrip(void **state) {
 }
 
 /* One SGD step on a fixed batch: forward (train), MSE against a target, backward, update. */
-static float train_step(hfc_nn_net *net, const hfc_nn_tensor *x, const float *target,
-                        float *dy) {
+static float train_step(hfc_nn_net *net, const hfc_nn_tensor *x, const float *target, float *dy) {
   const hfc_nn_tensor *y;
   HFC_ASSERT_OK(hfc_nn_net_forward(net, x, 1, &y));
   float loss;
@@ -284,9 +285,12 @@ static void test_grad_accumulates(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_resnet_names),         cmocka_unit_test(test_unet_shapes),
-      cmocka_unit_test(test_parser_errors),        cmocka_unit_test(test_config_file_roundtrip),
-      cmocka_unit_test(test_no_alloc_after_first_step), cmocka_unit_test(test_determinism),
+      cmocka_unit_test(test_resnet_names),
+      cmocka_unit_test(test_unet_shapes),
+      cmocka_unit_test(test_parser_errors),
+      cmocka_unit_test(test_config_file_roundtrip),
+      cmocka_unit_test(test_no_alloc_after_first_step),
+      cmocka_unit_test(test_determinism),
       cmocka_unit_test(test_grad_accumulates),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
