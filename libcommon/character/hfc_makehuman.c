@@ -244,8 +244,8 @@ static int joint_position(const cJSON *joints, const char *name, const float *po
   return HFC_OK;
 }
 
-/* The bone's weight list: weights_reference, else reference (each null or an array of strings),
- * else its own name. Appends to refs (capacity checked by the caller's count). */
+/* The JSON list a bone takes its weights from: weights_reference, else reference (NULL when both
+ * are absent or null: the caller then uses the bone's own name). */
 static const cJSON *ref_list(const cJSON *bone) {
   const cJSON *w = cJSON_GetObjectItemCaseSensitive(bone, "weights_reference");
   if (w && !cJSON_IsNull(w)) return w;
