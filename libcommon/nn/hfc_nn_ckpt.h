@@ -22,7 +22,8 @@
 #include "nn/hfc_nn_optim.h"
 
 /* Writes atomically. opt may be NULL (weights only, no hfc.* optimiser keys but hfc.step 0).
- * params are usually the optimiser's own list. extra (n_extra pairs) is borrowed. */
+ * params are the model tensors (usually the optimiser's own list; the optimiser buffers take the
+ * shapes of the optimiser's parameters). extra (n_extra pairs) is borrowed. */
 int hfc_nn_ckpt_save(const char *path, const hfc_nn_optim_param *params, size_t n_params,
                      const hfc_nn_optim *opt, const hfc_st_meta *extra, size_t n_extra);
 
@@ -33,5 +34,15 @@ int hfc_nn_ckpt_save(const char *path, const hfc_nn_optim_param *params, size_t 
  * hfc_safetensors_free. Tensors in the file that nobody asked for are ignored. */
 int hfc_nn_ckpt_load(const char *path, const hfc_nn_optim_param *params, size_t n_params,
                      hfc_nn_optim *opt, hfc_safetensors_file **file_out);
+
+typedef struct hfc_nn_net hfc_nn_net; /* nn/hfc_nn_net.h */
+/* The same for a whole network: every parameter and buffer of the net (F32; int64 buffers such
+ * as num_batches_tracked as I64, 0-dim ones as scalars), under its state_dict name, plus opt's
+ * state (opt made from hfc_nn_optim_params_from_net, or NULL). Loading checks everything first
+ * and leaves net and opt untouched on failure. */
+int hfc_nn_ckpt_save_net(const char *path, hfc_nn_net *net, const hfc_nn_optim *opt,
+                         const hfc_st_meta *extra, size_t n_extra);
+int hfc_nn_ckpt_load_net(const char *path, hfc_nn_net *net, hfc_nn_optim *opt,
+                         hfc_safetensors_file **file_out);
 
 #endif

@@ -8,6 +8,7 @@
 
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
+#include "nn/hfc_nn_net.h"
 
 typedef struct {
   char *name;
@@ -39,6 +40,27 @@ hfc_nn_optim_param hfc_nn_optim_param_make(const char *name, float *p, float *g,
   q.lr_mult = 1.0f;
   q.weight_decay = 1;
   return q;
+}
+
+int hfc_nn_optim_params_from_net(hfc_nn_net *net, hfc_nn_optim_param **out, size_t *n) {
+  int total = hfc_nn_net_n_params(net);
+  hfc_nn_optim_param *q = NULL;
+  *out = NULL;
+  *n = 0;
+  HFC_NEW_ARRAY(q, (size_t)(total > 0 ? total : 1));
+  if (!q) return HFC_ENOMEM;
+  size_t k = 0;
+  for (int i = 0; i < total; i++) {
+    hfc_nn_param *p = hfc_nn_net_param(net, i);
+    if (!p->value || !p->grad) continue;
+    q[k] = hfc_nn_optim_param_make(p->name, p->value, p->grad, p->numel);
+    q[k].n_dims = p->ndim;
+    for (int d = 0; d < p->ndim; d++) q[k].shape[d] = p->shape[d];
+    k++;
+  }
+  *out = q;
+  *n = k;
+  return 0;
 }
 
 hfc_nn_optim_opts hfc_nn_optim_defaults(hfc_nn_optim_kind kind) {
@@ -259,6 +281,10 @@ int hfc_nn_optim_step(hfc_nn_optim *o, double lr) {
 int64_t hfc_nn_optim_step_count(const hfc_nn_optim *o) { return o->step; }
 void hfc_nn_optim_set_step_count(hfc_nn_optim *o, int64_t step) { o->step = step < 0 ? 0 : step; }
 const hfc_nn_optim_opts *hfc_nn_optim_get_opts(const hfc_nn_optim *o) { return &o->opts; }
+const hfc_nn_optim_param *hfc_nn_optim_get_params(const hfc_nn_optim *o, size_t *n) {
+  *n = o->n_params;
+  return o->params;
+}
 
 int hfc_nn_optim_set_opts(hfc_nn_optim *o, const hfc_nn_optim_opts *opts) {
   HFC_RETURN_ERROR_IF(opts->kind != o->opts.kind, HFC_EMISMATCH,

@@ -43,6 +43,13 @@ typedef struct hfc_nn_optim_param {
 /* A tensor with lr_mult 1 and decay on; shape [n]. */
 hfc_nn_optim_param hfc_nn_optim_param_make(const char *name, float *p, float *g, size_t n);
 
+typedef struct hfc_nn_net hfc_nn_net; /* nn/hfc_nn_net.h */
+/* The trainable parameters of a network (every hfc_nn_param with value and grad; buffers such as
+ * running statistics are skipped), in the net's order, with their shapes, lr_mult 1 and
+ * weight_decay 1. Names and arrays are borrowed from the net: valid while it lives and no layer
+ * is added. *out (caller frees with free()) holds *n entries. */
+int hfc_nn_optim_params_from_net(hfc_nn_net *net, hfc_nn_optim_param **out, size_t *n);
+
 typedef enum hfc_nn_optim_kind {
   HFC_NN_SGD,
   HFC_NN_ADAM,
@@ -86,6 +93,8 @@ int64_t hfc_nn_optim_step_count(const hfc_nn_optim *o);
 void hfc_nn_optim_set_step_count(hfc_nn_optim *o, int64_t step);
 /* Borrowed. */
 const hfc_nn_optim_opts *hfc_nn_optim_get_opts(const hfc_nn_optim *o);
+/* The optimiser's copy of its parameter list (borrowed, *n entries). */
+const hfc_nn_optim_param *hfc_nn_optim_get_params(const hfc_nn_optim *o, size_t *n);
 /* Replaces the hyper-parameters (same kind required, HFC_EMISMATCH otherwise). */
 int hfc_nn_optim_set_opts(hfc_nn_optim *o, const hfc_nn_optim_opts *opts);
 

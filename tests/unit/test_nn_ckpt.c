@@ -10,6 +10,7 @@
 #include "io/hfc_safetensors.h"
 #include "nn/hfc_nn_ckpt.h"
 #include "nn/hfc_nn_init.h"
+#include "nn/hfc_nn_net.h"
 #include "nn/hfc_nn_optim.h"
 
 enum { IN = 5, OUT = 3, BATCH = 16 };
@@ -155,11 +156,85 @@ static void test_load_mismatch(void **state) {
   hfc_nn_optim_free(b.opt);
 }
 
+/* A small conv net with batch norm (running statistics and the int64 num_batches_tracked). */
+static const char *k_net_cfg =
+    "input c=2 h=4 w=4\n"
+    "conv name=conv1 out=3 k=3 p=1\n"
+    "bn name=bn1\n"
+    "relu\n"
+    "linear name=fc out=2\n";
+
+static void net_step(hfc_nn_net *net, hfc_nn_optim *opt, int t) {
+  float x[2 * 2 * 4 * 4];
+  hfc_nn_fill_normal(x, sizeof x / sizeof x[0], 0, 1, 5, (uint64_t)t);
+  hfc_nn_tensor xt;
+  HFC_ASSERT_OK(hfc_nn_tensor_view(&xt, x, 4, (int[]){2, 2, 4, 4}));
+  const hfc_nn_tensor *y;
+  HFC_ASSERT_OK(hfc_nn_net_forward(net, &xt, 1, &y));
+  float dy[4];
+  for (int i = 0; i < 4; i++) dy[i] = y->data[i] - (float)i; /* MSE towards 0, 1, 2, 3 */
+  hfc_nn_net_zero_grad(net);
+  HFC_ASSERT_OK(hfc_nn_net_backward(net, dy));
+  HFC_ASSERT_OK(hfc_nn_optim_step(opt, 0.01));
+}
+
+static void make_net(hfc_nn_net **net, hfc_nn_optim **opt) {
+  HFC_ASSERT_OK(hfc_nn_net_parse(k_net_cfg, "test.cfg", net));
+  hfc_nn_net_init_default(*net, 3);
+  hfc_nn_optim_param *prm;
+  size_t n;
+  HFC_ASSERT_OK(hfc_nn_optim_params_from_net(*net, &prm, &n));
+  assert_int_equal(n, 6); /* conv w, b; bn w, b; fc w, b */
+  assert_string_equal(prm[0].name, "conv1.weight");
+  assert_int_equal(prm[0].n_dims, 4);
+  hfc_nn_optim_opts o = hfc_nn_optim_defaults(HFC_NN_ADAMW);
+  HFC_ASSERT_OK(hfc_nn_optim_create(&o, prm, n, opt));
+  free(prm);
+}
+
+static void test_net_checkpoint(void **state) {
+  (void)state;
+  hfc_nn_net *a, *b;
+  hfc_nn_optim *oa, *ob;
+  make_net(&a, &oa);
+  for (int t = 0; t < 3; t++) net_step(a, oa, t);
+  const char *path = hfc_test_path("net.safetensors");
+  HFC_ASSERT_OK(hfc_nn_ckpt_save_net(path, a, oa, NULL, 0));
+  make_net(&b, &ob);
+  hfc_safetensors_file *f;
+  HFC_ASSERT_OK(hfc_nn_ckpt_load_net(path, b, ob, &f));
+  const hfc_st_entry *nbt = hfc_safetensors_find(f, "bn1.num_batches_tracked");
+  assert_non_null(nbt);
+  assert_int_equal(nbt->dtype, HFC_ST_I64);
+  assert_int_equal(nbt->n_dims, 0);
+  assert_non_null(hfc_safetensors_find(f, "bn1.running_var"));
+  assert_non_null(hfc_safetensors_find(f, "optimizer.fc.weight.exp_avg_sq"));
+  hfc_safetensors_free(f);
+  /* Both continue identically; every parameter and buffer matches bit for bit. */
+  for (int t = 3; t < 5; t++) {
+    net_step(a, oa, t);
+    net_step(b, ob, t);
+  }
+  assert_int_equal(hfc_nn_net_n_params(a), hfc_nn_net_n_params(b));
+  for (int i = 0; i < hfc_nn_net_n_params(a); i++) {
+    hfc_nn_param *pa = hfc_nn_net_param(a, i), *pb = hfc_nn_net_param(b, i);
+    assert_string_equal(pa->name, pb->name);
+    if (pa->value) assert_memory_equal(pa->value, pb->value, pa->numel * sizeof(float));
+    if (pa->value_i64) assert_memory_equal(pa->value_i64, pb->value_i64, pa->numel * sizeof(int64_t));
+  }
+  assert_int_equal(*hfc_nn_net_find_param(b, "bn1.num_batches_tracked")->value_i64, 5);
+  hfc_nn_optim_free(oa);
+  hfc_nn_optim_free(ob);
+  hfc_nn_net_free(a);
+  hfc_nn_net_free(b);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_resume_adam),
       cmocka_unit_test(test_resume_sgd),
       cmocka_unit_test(test_load_mismatch),
+      cmocka_unit_test(test_net_checkpoint),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
