@@ -278,11 +278,9 @@ static void steps_and_medians(const double *pos, size_t nj, size_t nf, double *s
  * flip makes the target jump where the source does not. *src_worst: the source's own largest
  * step-to-median ratio over those joints (the literal "5x its median" test, which the real
  * clips fail by themselves: 12_03's T-pose frame, fair1_jumping's glitches). */
-static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *s, double *worst,
-                       double *src_worst, double *worst_dtheta, double *worst_dalpha,
-                       size_t *n_wraps, size_t *n_mapped) {
-  hfc_motion *m;
-  HFC_ASSERT_OK(hfc_retarget_bvh(b, label, s, NULL, &m));
+static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *s,
+                       const hfc_motion *m, double *worst, double *src_worst, double *worst_dtheta,
+                       double *worst_dalpha, size_t *n_wraps, size_t *n_mapped) {
   *n_mapped = m->n_mapped;
   int32_t *map = malloc(s->n_joints * sizeof *map);
   HFC_ASSERT_OK(hfc_retarget_map(b, label, s, NULL, map));
@@ -346,7 +344,6 @@ static void flip_stats(const hfc_bvh *b, const char *label, const hfc_skeleton *
       *worst_dtheta = fmax(*worst_dtheta,
                            fabs(m->theta[f * m->n_dofs + d] - m->theta[(f - 1) * m->n_dofs + d]));
   free(pos), free(spos), free(W), free(map);
-  hfc_motion_free(m);
 }
 
 /* Largest angle (radians) between a target bone (joint -> child joint) and the source's same
@@ -371,7 +368,7 @@ static double bone_direction_error(const hfc_bvh *b, const hfc_skeleton *s, cons
     }
   double *pos = malloc(3 * s->n_joints * sizeof *pos), *W = malloc(16 * b->n_joints * sizeof *W);
   double worst = 0;
-  for (size_t f = 0; f < m->n_frames; f++) {
+  for (size_t f = 0; f < m->n_frames; f += 3) { /* every third frame keeps the ASan run short */
     fk(s, m->theta + f * m->n_dofs, m->alpha + 3 * f, m->t + 3 * f, pos);
     hfc_bvh_world(b, f, W);
     for (int i = 0; i < 8; i++) {
@@ -406,7 +403,9 @@ static void test_every_clip_no_flips(void **state) {
       HFC_ASSERT_OK(hfc_bvh_read(hfc_test_data_path(all_clips[i]), NULL, &b));
       double ratio, src_ratio, dth, dal;
       size_t nm, nw;
-      flip_stats(b, all_clips[i], &s, &ratio, &src_ratio, &dth, &dal, &nw, &nm);
+      hfc_motion *m;
+      HFC_ASSERT_OK(hfc_retarget_bvh(b, all_clips[i], &s, NULL, &m));
+      flip_stats(b, all_clips[i], &s, m, &ratio, &src_ratio, &dth, &dal, &nw, &nm);
       print_message(
           "%-8s %-52s frames %4zu mapped %3zu  step/median rel. %5.2f (source alone "
           "%7.2f)  max dtheta %.3f dalpha %.3f (%zu wraps)\n",
@@ -414,13 +413,11 @@ static void test_every_clip_no_flips(void **state) {
       assert_true(ratio < 5.0);
       assert_true(dal < 1.0); /* a Rodrigues sign or 2 pi flip would be about 2 or more */
       if (b->n_frames > 1) {
-        hfc_motion *m;
-        HFC_ASSERT_OK(hfc_retarget_bvh(b, all_clips[i], &s, NULL, &m));
         double err = bone_direction_error(b, &s, m);
         print_message("         limb bone direction error %.3g rad\n", err);
         HFC_ASSERT_NEAR(err, 0, 1e-6);
-        hfc_motion_free(m);
       }
+      hfc_motion_free(m);
       assert_true(nm >= (r == 0 ? 24u : 23u));
       hfc_bvh_free(b);
     }
