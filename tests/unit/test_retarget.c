@@ -3,12 +3,10 @@
  * joint flips, exact reproduction on the clip's own skeleton, T-pose -> A-pose rest alignment,
  * and finger poses from the MakeHuman CC0 poses.
  *
- * Target skeletons are built here from the .mhskel joint lists (mean of base.obj vertices), with
- * bone frames y along head->tail, and FK is a small test-local implementation of the
- * hfc_character.h conventions: the MakeHuman loader and the library FK have not landed yet. */
+ * Target skeletons come from the MakeHuman loader (hfc_makehuman.h) and joint positions from the
+ * library FK (hfc_fk.h). */
 #include "hfc_test.h"
 
-#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,156 +15,48 @@
 #include "character/hfc_bvh.h"
 #include "character/hfc_character.h"
 #include "character/hfc_retarget.h"
+#include "character/hfc_fk.h"
+#include "character/hfc_makehuman.h"
 #include "core/hfc_error.h"
-#include "geom/hfc_mesh.h"
-#include "io/hfc_obj.h"
 
-static hfc_mesh *base_mesh;
-
-static void joint_pos(cJSON *joints, const char *name, double *p) {
-  cJSON *list = cJSON_GetObjectItemCaseSensitive(joints, name);
-  assert_non_null(list);
-  int n = cJSON_GetArraySize(list);
-  assert_true(n > 0);
-  p[0] = p[1] = p[2] = 0;
-  for (int i = 0; i < n; i++) {
-    int v = cJSON_GetArrayItem(list, i)->valueint;
-    assert_true(v >= 0 && (size_t)v < base_mesh->n_vertices);
-    for (int k = 0; k < 3; k++) p[k] += base_mesh->positions[3 * (size_t)v + k] / n;
-  }
-}
-
-/* A MakeHuman rig as an hfc_skeleton: bones in breadth-first order from the root, bone frame
- * y = head->tail, x = world x made orthogonal (world z for bones along x), 3 DOFs about the
- * joint's own x, y, z. */
+/* A MakeHuman rig's skeleton from the library loader (hfc_makehuman.h), in MakeHuman's
+ * decimetres (unit_scale 1). */
 static void load_mh_skeleton(const char *rig, hfc_skeleton *s) {
-  if (!base_mesh)
-    HFC_ASSERT_OK(hfc_obj_read(hfc_test_data_path("makehuman/mesh/base.obj"), &base_mesh));
-  char rel[128];
-  snprintf(rel, sizeof rel, "makehuman/rigs/%s.mhskel", rig);
-  size_t n;
-  uint8_t *txt = hfc_test_read_file(hfc_test_data_path(rel), &n);
-  assert_non_null(txt);
-  cJSON *root = cJSON_ParseWithLength((const char *)txt, n);
-  assert_non_null(root);
-  cJSON *bones = cJSON_GetObjectItemCaseSensitive(root, "bones");
-  cJSON *joints = cJSON_GetObjectItemCaseSensitive(root, "joints");
-  size_t nb = (size_t)cJSON_GetArraySize(bones);
-  cJSON **order = calloc(nb, sizeof *order);
-  size_t no = 0;
-  cJSON *b;
-  cJSON_ArrayForEach(b, bones) {
-    cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
-    if (!cJSON_IsString(par)) order[no++] = b;
-  }
-  assert_int_equal(no, 1);
-  for (size_t i = 0; i < no; i++) cJSON_ArrayForEach(b, bones) {
-      cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
-      if (cJSON_IsString(par) && strcmp(par->valuestring, order[i]->string) == 0) order[no++] = b;
-    }
-  assert_int_equal(no, nb);
-  HFC_ASSERT_OK(hfc_skeleton_alloc(s, nb, 3 * nb));
-  double *B = malloc(16 * nb * sizeof *B);
-  for (size_t j = 0; j < nb; j++) {
-    b = order[j];
-    snprintf(s->names[j], HFC_CHARACTER_NAME_MAX, "%s", b->string);
-    cJSON *par = cJSON_GetObjectItemCaseSensitive(b, "parent");
-    s->parents[j] = -1;
-    for (size_t k = 0; k < j && cJSON_IsString(par); k++)
-      if (strcmp(s->names[k], par->valuestring) == 0) s->parents[j] = (int32_t)k;
-    double h[3], t[3], y[3], x[3] = {1, 0, 0}, z[3];
-    joint_pos(joints, cJSON_GetObjectItemCaseSensitive(b, "head")->valuestring, h);
-    joint_pos(joints, cJSON_GetObjectItemCaseSensitive(b, "tail")->valuestring, t);
-    double ny = 0;
-    for (int k = 0; k < 3; k++) y[k] = t[k] - h[k], ny += y[k] * y[k];
-    ny = sqrt(ny);
-    for (int k = 0; k < 3; k++) y[k] /= ny;
-    if (fabs(y[0]) > 0.9) x[0] = 0, x[2] = 1;
-    double d = x[0] * y[0] + x[1] * y[1] + x[2] * y[2], nx = 0;
-    for (int k = 0; k < 3; k++) x[k] -= d * y[k], nx += x[k] * x[k];
-    nx = sqrt(nx);
-    for (int k = 0; k < 3; k++) x[k] /= nx;
-    z[0] = x[1] * y[2] - x[2] * y[1], z[1] = x[2] * y[0] - x[0] * y[2],
-    z[2] = x[0] * y[1] - x[1] * y[0];
-    double *M = B + 16 * j;
-    memset(M, 0, 16 * sizeof *M);
-    for (int r = 0; r < 3; r++)
-      M[4 * r] = x[r], M[4 * r + 1] = y[r], M[4 * r + 2] = z[r], M[4 * r + 3] = h[r];
-    M[15] = 1;
-    double *L = s->rest_local + 16 * j;
-    if (s->parents[j] < 0) {
-      memcpy(L, M, 16 * sizeof *L);
-    } else {
-      const double *P = B + 16 * (size_t)s->parents[j]; /* L = P^-1 M, P rigid */
-      double tp[3];
-      for (int r = 0; r < 3; r++) tp[r] = M[4 * r + 3] - P[4 * r + 3];
-      memset(L, 0, 16 * sizeof *L);
-      for (int r = 0; r < 3; r++) {
-        for (int c = 0; c < 3; c++)
-          L[4 * r + c] = P[r] * M[c] + P[4 + r] * M[4 + c] + P[8 + r] * M[8 + c];
-        L[4 * r + 3] = P[r] * tp[0] + P[4 + r] * tp[1] + P[8 + r] * tp[2];
-      }
-      L[15] = 1;
-    }
-    s->dof_offsets[j] = (uint32_t)(3 * j);
-    for (int k = 0; k < 3; k++) {
-      hfc_dof *dof = &s->dofs[3 * j + (size_t)k];
-      dof->axis[0] = dof->axis[1] = dof->axis[2] = 0;
-      dof->axis[k] = 1;
-      dof->lo = -INFINITY, dof->hi = INFINITY;
-    }
-  }
-  s->dof_offsets[nb] = (uint32_t)(3 * nb);
-  HFC_ASSERT_OK(hfc_skeleton_validate(s, rig));
-  free(B);
-  free(order);
-  cJSON_Delete(root);
-  free(txt);
+  hfc_makehuman_opts o;
+  hfc_makehuman_opts_default(&o);
+  HFC_ASSERT_OK(hfc_makehuman_rig_from_name(rig, &o.rig));
+  o.expressions = 0;
+  o.keypoints = 0;
+  o.unit_scale = 1.0;
+  hfc_character *c;
+  HFC_ASSERT_OK(hfc_makehuman_load(hfc_test_data_path("makehuman"), &o, &c));
+  HFC_ASSERT_OK(hfc_skeleton_copy(&c->skeleton, s));
+  hfc_character_free(c);
 }
 
-static void axis_rot(const double *a, double th, double *R) {
-  double c = cos(th), s = sin(th), C = 1 - c, x = a[0], y = a[1], z = a[2];
-  double M[9] = {c + x * x * C,     x * y * C - z * s, x * z * C + y * s,
-                 y * x * C + z * s, c + y * y * C,     y * z * C - x * s,
-                 z * x * C - y * s, z * y * C + x * s, c + z * z * C};
-  memcpy(R, M, sizeof M);
-}
-
-/* Test-local FK (hfc_character.h): world joint positions pos [3 n_joints]. */
+/* World joint positions pos [3 n_joints] through the library FK (hfc_fk.h). One evaluator is
+ * kept for the skeleton in use; skel_clear drops it with the skeleton. */
+static hfc_fk *cached_fk;
+static const hfc_skeleton *cached_skel;
 static void fk(const hfc_skeleton *s, const double *theta, const double *alpha, const double *t,
                double *pos) {
-  double *G = malloc(12 * s->n_joints * sizeof *G);
-  for (size_t j = 0; j < s->n_joints; j++) {
-    double L[12], R[9], T[12];
-    memcpy(L, s->rest_local + 16 * j, sizeof L);
-    for (uint32_t d = s->dof_offsets[j]; d < s->dof_offsets[j + 1]; d++) {
-      axis_rot(s->dofs[d].axis, theta[d], R);
-      memcpy(T, L, sizeof T);
-      for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++)
-          L[4 * r + c] = T[4 * r] * R[c] + T[4 * r + 1] * R[3 + c] + T[4 * r + 2] * R[6 + c];
-    }
-    double P[12];
-    if (j == 0) {
-      double th = sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
-      double a[3] = {1, 0, 0};
-      if (th > 0) a[0] = alpha[0] / th, a[1] = alpha[1] / th, a[2] = alpha[2] / th;
-      axis_rot(a, th, R);
-      for (int r = 0; r < 3; r++) {
-        for (int c = 0; c < 3; c++) P[4 * r + c] = R[3 * r + c];
-        P[4 * r + 3] = t[r];
-      }
-    } else {
-      memcpy(P, G + 12 * (size_t)s->parents[j], sizeof P);
-    }
-    double *O = G + 12 * j;
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 4; c++)
-        O[4 * r + c] = P[4 * r] * L[c] + P[4 * r + 1] * L[4 + c] + P[4 * r + 2] * L[8 + c] +
-                       (c == 3 ? P[4 * r + 3] : 0);
-    for (int k = 0; k < 3; k++) pos[3 * j + (size_t)k] = O[4 * k + 3];
+  if (cached_skel != s) {
+    hfc_fk_free(cached_fk);
+    HFC_ASSERT_OK(hfc_fk_create(s, &cached_fk));
+    cached_skel = s;
   }
-  free(G);
+  hfc_fk_eval(cached_fk, theta, alpha, t);
+  const double *G = hfc_fk_global(cached_fk);
+  for (size_t j = 0; j < s->n_joints; j++)
+    for (int k = 0; k < 3; k++) pos[3 * j + (size_t)k] = G[16 * j + 4 * (size_t)k + 3];
+}
+static void skel_clear(hfc_skeleton *s) {
+  if (cached_skel == s) {
+    hfc_fk_free(cached_fk);
+    cached_fk = NULL;
+    cached_skel = NULL;
+  }
+  hfc_skeleton_clear(s);
 }
 
 static const char *all_clips[] = {
@@ -248,7 +138,7 @@ static void test_styles_and_strict_mapping(void **state) {
   hfc_bvh_free(b);
   free(raw);
   free(map);
-  hfc_skeleton_clear(&mb);
+  skel_clear(&mb);
 }
 
 static int cmp_double(const void *a, const void *b) {
@@ -421,7 +311,7 @@ static void test_every_clip_no_flips(void **state) {
       assert_true(nm >= (r == 0 ? 24u : 23u));
       hfc_bvh_free(b);
     }
-    hfc_skeleton_clear(&s);
+    skel_clear(&s);
   }
 }
 
@@ -470,7 +360,7 @@ static void test_own_skeleton_reproduces(void **state) {
     free(pos);
     free(W);
     hfc_motion_free(m);
-    hfc_skeleton_clear(&s);
+    skel_clear(&s);
     hfc_bvh_free(b);
   }
 }
@@ -530,7 +420,7 @@ static void test_tpose_onto_apose(void **state) {
   hfc_motion_free(m);
   hfc_motion_free(raw);
   hfc_bvh_free(b);
-  hfc_skeleton_clear(&s);
+  skel_clear(&s);
 }
 
 /* Distance from the wrist to the middle finger's distal joint: a fist shortens it. */
@@ -604,7 +494,7 @@ static void test_hand_pose(void **state) {
   hfc_motion_free(m);
   hfc_bvh_free(walk);
   hfc_bvh_free(fight);
-  hfc_skeleton_clear(&s);
+  skel_clear(&s);
 }
 
 int main(void) {
@@ -615,7 +505,5 @@ int main(void) {
       cmocka_unit_test(test_tpose_onto_apose),
       cmocka_unit_test(test_hand_pose),
   };
-  int rc = cmocka_run_group_tests(tests, NULL, NULL);
-  hfc_mesh_free(base_mesh);
-  return rc;
+  return cmocka_run_group_tests(tests, NULL, NULL);
 }
