@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "character/hfc_fk.h"
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 
@@ -654,9 +655,11 @@ typedef struct plan {
    * hips twice), on the source (s_) and the target (d_). */
   int32_t s_anchor[2], d_anchor[2];
   double origin[3]; /* source anchor position the translation is measured from */
+  hfc_fk *fk;       /* the target's FK, for the anchor position once the rotations are known */
 } plan;
 
 static void plan_free(plan *p) {
+  hfc_fk_free(p->fk);
   free(p->src_of_dst);
   free(p->canon_of_dst);
   free(p->B);
@@ -753,6 +756,7 @@ static int plan_build(const hfc_bvh *src, const char *label, const hfc_skeleton 
   HFC_NEW_ARRAY(p->A, 9 * nd);
   if (!p->src_of_dst || !p->canon_of_dst || !p->B || !p->Wref || !p->A) return HFC_ENOMEM;
   HFC_FORWARD_IF_ERROR(map_joints(src, label, dst, o, ss, ts, p->src_of_dst, p->canon_of_dst));
+  HFC_FORWARD_IF_ERROR(hfc_fk_create(dst, &p->fk));
   hfc_skeleton_rest_world(dst, p->B);
   /* The iClone CC_Base zero pose is not a pose at all (bone-local axes: legs point up); its
    * clips start with a T-pose frame, which is the reference unless one is chosen. */
@@ -855,16 +859,16 @@ static int plan_build(const hfc_bvh *src, const char *label, const hfc_skeleton 
 }
 
 /* One frame: W [16 ns] source world at the frame; prev/theta [n_dofs]; alpha, t [3];
- * Gr [9 nd], pos [3 nd] scratch. */
+ * Gr [9 nd] scratch (world rotations reached so far). */
 static int retarget_frame(const plan *p, const double *W, const double *prev_theta,
                           const double *prev_alpha, double *theta, double *alpha, double *t,
-                          double *Gr, double *pos) {
+                          double *Gr) {
   const hfc_skeleton *d = p->dst;
   size_t nd = d->n_joints;
   for (size_t j = 0; j < nd; j++) {
     int32_t s = p->src_of_dst[j];
     const double *rl = d->rest_local + 16 * j;
-    double D[9], Rl[9], Br[9], tl[3] = {rl[3], rl[7], rl[11]};
+    double D[9], Rl[9], Br[9];
     rot_of(rl, Rl);
     rot_of(p->B + 16 * j, Br);
     int32_t sj = s >= 0 ? s : (j == 0 ? p->src_hips : -1);
@@ -905,7 +909,6 @@ static int retarget_frame(const plan *p, const double *W, const double *prev_the
       rot_exp(alpha, Ra);
       for (uint32_t k = 0; k < n; k++) theta[d0 + k] = 0;
       m3_mul(Ra, Rl, Gr);
-      m3_vec(Ra, tl, pos);
       continue;
     }
     const double *Gp = Gr + 9 * (size_t)d->parents[j];
@@ -921,8 +924,6 @@ static int retarget_frame(const plan *p, const double *W, const double *prev_the
     double *G = Gr + 9 * j;
     m3_mul(Gp, Rl, G);
     m3_mul(G, Qa, G);
-    m3_vec(Gp, tl, pos + 3 * j);
-    for (int k = 0; k < 3; k++) pos[3 * j + k] += pos[3 * (size_t)d->parents[j] + k];
   }
   /* t puts the target anchor at its rest position + s C (source anchor(f) - origin). */
   double ps[3], v[3], rest[3];
@@ -930,8 +931,11 @@ static int retarget_frame(const plan *p, const double *W, const double *prev_the
   anchor_pos(p->B, p->d_anchor, rest);
   for (int k = 0; k < 3; k++) v[k] = p->scale * (ps[k] - p->origin[k]);
   m3_vec(p->C, v, v);
-  const double *q0 = pos + 3 * (size_t)p->d_anchor[0], *q1 = pos + 3 * (size_t)p->d_anchor[1];
-  for (int k = 0; k < 3; k++) t[k] = rest[k] + v[k] - 0.5 * (q0[k] + q1[k]);
+  /* Where the anchor is with t = 0 (the library FK); t moves it rigidly. */
+  double q[3];
+  hfc_fk_eval(p->fk, theta, alpha, NULL);
+  anchor_pos(hfc_fk_global(p->fk), p->d_anchor, q);
+  for (int k = 0; k < 3; k++) t[k] = rest[k] + v[k] - q[k];
   return HFC_OK;
 }
 
@@ -941,7 +945,7 @@ int hfc_retarget_bvh(const hfc_bvh *src, const char *label, const hfc_skeleton *
   *out = NULL;
   plan p;
   hfc_motion *m = NULL;
-  double *W = NULL, *Gr = NULL, *pos = NULL, *zero = NULL;
+  double *W = NULL, *Gr = NULL, *zero = NULL;
   int ss, ts, rc;
   memset(&p, 0, sizeof p);
   HFC_CHECK_GOTO(rc, hfc_skeleton_validate(dst, label), out);
@@ -961,9 +965,8 @@ int hfc_retarget_bvh(const hfc_bvh *src, const char *label, const hfc_skeleton *
   HFC_NEW_ZEROED(m->t, 3 * src->n_frames);
   HFC_NEW_ARRAY(W, 16 * src->n_joints);
   HFC_NEW_ARRAY(Gr, 9 * dst->n_joints);
-  HFC_NEW_ARRAY(pos, 3 * dst->n_joints);
   HFC_NEW_ZEROED(zero, dst->n_dofs + 3);
-  if (!m->theta || !m->alpha || !m->t || !W || !Gr || !pos || !zero)
+  if (!m->theta || !m->alpha || !m->t || !W || !Gr || !zero)
     HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
   for (size_t f = 0; f < src->n_frames; f++) {
     hfc_bvh_world(src, f, W);
@@ -971,7 +974,7 @@ int hfc_retarget_bvh(const hfc_bvh *src, const char *label, const hfc_skeleton *
     const double *pa = f ? m->alpha + 3 * (f - 1) : zero;
     HFC_CHECK_GOTO(rc,
                    retarget_frame(&p, W, pt, pa, m->theta + f * dst->n_dofs, m->alpha + 3 * f,
-                                  m->t + 3 * f, Gr, pos),
+                                  m->t + 3 * f, Gr),
                    out);
   }
   *out = m;
@@ -981,7 +984,6 @@ out:
   hfc_motion_free(m);
   free(W);
   free(Gr);
-  free(pos);
   free(zero);
   return rc;
 }
@@ -991,7 +993,7 @@ int hfc_retarget_apply_hand_pose(const hfc_bvh *pose, size_t pose_frame, const c
                                  double weight, int hands, double *theta) {
   const hfc_retarget_opts *o = opts ? opts : &default_opts;
   plan p;
-  double *W = NULL, *Gr = NULL, *pos = NULL, *th = NULL, *prev = NULL;
+  double *W = NULL, *Gr = NULL, *th = NULL, *prev = NULL;
   double alpha[3], t[3], zero3[3] = {0, 0, 0};
   int ss, ts, rc;
   memset(&p, 0, sizeof p);
@@ -1003,15 +1005,13 @@ int hfc_retarget_apply_hand_pose(const hfc_bvh *pose, size_t pose_frame, const c
   HFC_CHECK_GOTO(rc, plan_build(pose, label, dst, o, &p, &ss, &ts), out);
   HFC_NEW_ARRAY(W, 16 * pose->n_joints);
   HFC_NEW_ARRAY(Gr, 9 * dst->n_joints);
-  HFC_NEW_ARRAY(pos, 3 * dst->n_joints);
   HFC_NEW_ZEROED(th, dst->n_dofs + 1);
   HFC_NEW_ARRAY(prev, dst->n_dofs + 1);
-  if (!W || !Gr || !pos || !th || !prev)
-    HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
+  if (!W || !Gr || !th || !prev) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", label);
   /* The current angles seed the branch choice, so the blend is between nearby values. */
   memcpy(prev, theta, dst->n_dofs * sizeof *prev);
   hfc_bvh_world(pose, pose_frame, W);
-  HFC_CHECK_GOTO(rc, retarget_frame(&p, W, prev, zero3, th, alpha, t, Gr, pos), out);
+  HFC_CHECK_GOTO(rc, retarget_frame(&p, W, prev, zero3, th, alpha, t, Gr), out);
   size_t n_fingers = 0;
   for (size_t j = 0; j < dst->n_joints; j++) {
     int c = p.canon_of_dst[j];
@@ -1030,7 +1030,6 @@ out:
   plan_free(&p);
   free(W);
   free(Gr);
-  free(pos);
   free(th);
   free(prev);
   return rc;
