@@ -5,9 +5,11 @@
 #include <stdio.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "character/hfc_character.h"
 #include "character/hfc_gltf.h"
+#include "character/hfc_makehuman.h"
 #include "core/hfc_cli.h"
 #include "core/hfc_error.h"
 #include "core/hfc_log.h"
@@ -29,6 +31,29 @@ static const loader LOADERS[] = {
     {".gltf", "glTF 2.0 text with .bin / data: URIs", hfc_gltf_read},
 };
 
+static struct cmdline {
+  const char *output;
+  int info;
+  const char *rig, *weights, *clothing;
+  int no_expressions;
+  double scale;
+} cmd = {NULL, 0, "default", "reference", "none", 0, 0.1};
+
+/* A MakeHuman asset folder (mesh/base.obj, rigs/...), with the rig options of the command line. */
+static int read_makehuman(const char *dir, hfc_character **out) {
+  hfc_makehuman_opts o;
+  hfc_makehuman_opts_default(&o);
+  HFC_FORWARD_IF_ERROR(hfc_makehuman_rig_from_name(cmd.rig, &o.rig));
+  HFC_FORWARD_IF_ERROR(hfc_makehuman_weights_from_name(cmd.weights, &o.weights));
+  HFC_FORWARD_IF_ERROR(hfc_makehuman_clothing_from_name(cmd.clothing, &o.clothing));
+  o.expressions = !cmd.no_expressions;
+  o.unit_scale = cmd.scale;
+  return hfc_makehuman_load(dir, &o, out);
+}
+
+static const loader MAKEHUMAN = {"/", "MakeHuman asset folder (mesh/base.obj, rigs/*.mhskel)",
+                                 read_makehuman};
+
 static const saver SAVERS[] = {
     {".glb", "hifecap character, binary glTF 2.0 (one file)", hfc_gltf_write},
     {".gltf", "hifecap character, glTF 2.0 text + <stem>.bin", hfc_gltf_write},
@@ -41,6 +66,8 @@ static const char *ext_of(const char *path) {
 }
 
 static const loader *find_loader(const char *path) {
+  struct stat st;
+  if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) return &MAKEHUMAN;
   for (size_t i = 0; i < sizeof LOADERS / sizeof LOADERS[0]; i++)
     if (!strcasecmp(ext_of(path), LOADERS[i].ext)) return &LOADERS[i];
   return NULL;
@@ -52,27 +79,38 @@ static const saver *find_saver(const char *path) {
   return NULL;
 }
 
-static struct cmdline {
-  const char *output;
-  int info;
-} cmd;
-
 static const hfc_opt OPTS[] = {{"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT",
                                 "output character (.glb, or .gltf + .bin)", NULL, 0, 0},
                                {"info", 0, HFC_OPT_FLAG, &cmd.info, NULL,
                                 "print a summary of the character on stdout", NULL, 0, 0},
+                               {"rig", 0, HFC_OPT_STRING, &cmd.rig, "NAME",
+                                "MakeHuman input: default, default_no_toes, cmu_mb or game_engine",
+                                NULL, 0, 0},
+                               {"weights", 0, HFC_OPT_STRING, &cmd.weights, "SRC",
+                                "MakeHuman input: reference (from the default weights) or mpfb2",
+                                NULL, 0, 0},
+                               {"clothing", 0, HFC_OPT_STRING, &cmd.clothing, "KIND",
+                                "MakeHuman input: none, skirt or tights", NULL, 0, 0},
+                               {"no-expressions", 0, HFC_OPT_FLAG, &cmd.no_expressions, NULL,
+                                "MakeHuman input: leave out the 34 expression blendshapes", NULL,
+                                0, 0},
+                               {"scale", 0, HFC_OPT_DOUBLE, &cmd.scale, "S",
+                                "MakeHuman input: metres per MakeHuman unit (decimetres)", NULL,
+                                1e-6, 1e6},
                                {0}};
 
 static const hfc_tool TOOL = {
     "hfc-charconv",
     "convert a rigged character between file forms and print a summary",
     "hfc-charconv [options] IN [-o OUT] [--info]",
-    "Reads IN by its extension (.glb, .gltf: a hifecap character file or any skinned glTF 2.0)\n"
+    "Reads IN by its extension (.glb, .gltf: a hifecap character file or any skinned glTF 2.0),\n"
+    "or, when IN is a folder, as MakeHuman assets (--rig, --weights, --clothing),\n"
     "and writes OUT as a hifecap character file (docs/parts/character-file.md). A foreign glTF\n"
     "gets its skin's joints ordered parents first with one root, 3 free rotational DOFs per\n"
     "joint and renormalised weights. --info prints counts and bounds. At least one of -o and\n"
     "--info is needed. The input is validated completely, so a bad file never produces output.",
-    "hfc-charconv CesiumMan.glb -o cesium.glb --info",
+    "hfc-charconv CesiumMan.glb -o cesium.glb --info\n"
+    "  hfc-charconv ../shared/data/makehuman --rig cmu_mb --clothing skirt -o actor.glb",
     OPTS,
     1,
     1};
@@ -120,7 +158,8 @@ int main(int argc, char **argv) {
   }
   const loader *ld = find_loader(in);
   if (!ld) {
-    hfc_error_set(HFC_EINVAL, "%s: unknown character format (expected .glb or .gltf)", in);
+    hfc_error_set(HFC_EINVAL,
+                  "%s: unknown character format (expected .glb, .gltf or a MakeHuman folder)", in);
     return hfc_cli_exit(&TOOL, HFC_EINVAL);
   }
   hfc_character *c = NULL;

@@ -41,6 +41,20 @@ if [ -n "${HFC_DATA_DIR:-}" ] && [ -f "$HFC_DATA_DIR/khronos_gltf_rigged/CesiumM
   assert_near "$h" 1.50655 1e-4 "(CesiumMan height)"
 fi
 
+# A MakeHuman folder with a rig and clothing, written and read back.
+if [ -n "${HFC_DATA_DIR:-}" ] && [ -f "$HFC_DATA_DIR/makehuman/mesh/base.obj" ]; then
+  expect_ok "$C" "$HFC_DATA_DIR/makehuman" --rig cmu_mb --clothing skirt -o "$T/mh.glb"
+  expect_ok "$C" "$T/mh.glb" --info
+  assert_grep '^vertices: 14100$' "$LAST_STDOUT"
+  assert_grep '^joints: 31$' "$LAST_STDOUT"
+  assert_grep '^landmarks: 137$' "$LAST_STDOUT"
+  assert_grep '^blendshapes: 34 ' "$LAST_STDOUT"
+  h=$(awk '/^bounds:/ { print $7 - $3 }' "$LAST_STDOUT")
+  assert_near "$h" 1.66589 1e-4 "(MakeHuman height in metres)"
+  expect_fail "^hfc-charconv: makehuman: unknown rig 'nope'" \
+    "$C" "$HFC_DATA_DIR/makehuman" --rig nope -o "$T/never.glb"
+fi
+
 # Hostile inputs: one line naming the file, exit 1, no output, an existing output untouched.
 cp "$T/tiny.glb" "$T/keep.glb"
 snapshot "$T/keep.glb"
