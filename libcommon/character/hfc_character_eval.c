@@ -26,6 +26,10 @@
 /* Vertices per parallel work item: large enough to amortise scheduling, small enough that a
  * block's working set stays in L1/L2. */
 #define BLOCK 256
+/* Below this many multiply-adds a loop runs on the calling thread: a parallel region costs
+ * microseconds, and far more when the machine is oversubscribed and a team member is
+ * descheduled at a barrier (small characters are evaluated thousands of times). */
+#define PARALLEL_MIN_WORK 32768
 
 struct hfc_character_eval {
   const hfc_character *c; /* borrowed */
@@ -230,7 +234,7 @@ int hfc_character_eval_run(hfc_character_eval *ev, const hfc_character_params *p
     else
       memset(ev->A, 0, 3 * nn * sizeof *ev->A);
     long n_nodes = (long)nn;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (nn * 64 >= PARALLEL_MIN_WORK)
     for (long k = 0; k < n_nodes; k++) {
       hfc_deform_node_rotations(1, ev->A + 3 * k, ev->R + 9 * k);
       hfc_deform_node_affines(1, ev->g + 3 * k, ev->R + 9 * k, p->T ? p->T + 3 * k : NULL,
@@ -246,7 +250,8 @@ int hfc_character_eval_run(hfc_character_eval *ev, const hfc_character_params *p
   }
   const double *x1 = ev->x1c, *d = p->d;
   long n_blocks = (long)ev->n_blocks;
-#pragma omp parallel for schedule(static)
+  int par = ev->nv * (ev->n_inf + ev->n_slots) * 12 >= PARALLEL_MIN_WORK;
+#pragma omp parallel for schedule(static) if (par)
   for (long blk = 0; blk < n_blocks; blk++) {
     size_t i0 = (size_t)blk * BLOCK, n = ev->nv - i0 < BLOCK ? ev->nv - i0 : BLOCK;
     double *x3 = ev->x3 + 3 * i0;
@@ -346,10 +351,11 @@ int hfc_character_eval_vjp(hfc_character_eval *ev, const double *dY, const doubl
   int need_g3 = dY && (need_nodes || gr->d || need_beta);
   int need_db = dY && need_pose && ev->mode == HFC_SKINNING_DQS;
   const double *M = hfc_fk_skinning(ev->fk);
+  int par = nv * (ev->n_inf + ev->n_slots) * 12 >= PARALLEL_MIN_WORK;
 
   if (need_g3 || need_db) {
     long n_blocks = (long)ev->n_blocks;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (par)
     for (long blk = 0; blk < n_blocks; blk++) {
       size_t i0 = (size_t)blk * BLOCK, n = nv - i0 < BLOCK ? nv - i0 : BLOCK;
       double *g3 = need_g3 ? ev->g3 + 3 * i0 : NULL;
@@ -383,7 +389,7 @@ int hfc_character_eval_vjp(hfc_character_eval *ev, const double *dY, const doubl
       long n_joints = (long)nj;
       /* Joints own very different numbers of slots: dynamic scheduling balances them, and each
        * joint's sum is still formed by one thread in slot order. */
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (par)
       for (long j = 0; j < n_joints; j++) gather_joint(ev, (size_t)j, dY);
       if (ev->mode == HFC_SKINNING_DQS) {
         memset(ev->dM, 0, 16 * nj * sizeof *ev->dM);
@@ -410,13 +416,14 @@ int hfc_character_eval_vjp(hfc_character_eval *ev, const double *dY, const doubl
 
   if (need_nodes) {
     long n_nodes = (long)nn;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (par)
     for (long k = 0; k < n_nodes; k++) gather_node(ev, (size_t)k, gr);
   }
   if (gr->d && dY) memcpy(gr->d, ev->g3, 3 * nv * sizeof *gr->d);
   if (need_beta) {
     long n_shapes = (long)ev->nb;
-#pragma omp parallel for schedule(dynamic, 1)
+    int par_b = (size_t)c->blend_offsets[ev->nb] * 6 >= PARALLEL_MIN_WORK;
+#pragma omp parallel for schedule(dynamic, 1) if (par_b)
     for (long b = 0; b < n_shapes; b++)
       hfc_deform_blendshapes_vjp(1, c->blend_offsets + b, c->blend_vertices, c->blend_deltas,
                                  ev->g1, gr->beta + b);
