@@ -45,9 +45,14 @@ int main(int argc, char **argv) {
     return 2;
   }
   hfc_threads_set(threads);
-  const hfc_test_character_size z = {.n_vertices = 13380, .n_joints = 160, .n_influences = 8,
-                                     .n_nodes = 1500, .n_vertex_nodes = 8, .n_landmarks = 27,
-                                     .n_blendshapes = 10, .max_joint_dofs = 3};
+  const hfc_test_character_size z = {.n_vertices = 13380,
+                                     .n_joints = 160,
+                                     .n_influences = 8,
+                                     .n_nodes = 1500,
+                                     .n_vertex_nodes = 8,
+                                     .n_landmarks = 27,
+                                     .n_blendshapes = 10,
+                                     .max_joint_dofs = 3};
   hfc_character *c = NULL;
   if (hfc_tc_character(1, &z, &c) < 0) return 1;
   uint64_t s = 9;
@@ -56,18 +61,24 @@ int main(int argc, char **argv) {
          *A = rnd(&s, 3 * nn, -0.5, 0.5), *T = rnd(&s, 3 * nn, -0.1, 0.1),
          *d = rnd(&s, 3 * nv, -0.01, 0.01), *beta = rnd(&s, z.n_blendshapes, -1, 1);
   double *dY = rnd(&s, 3 * nv, -1, 1), *dL = rnd(&s, 3 * nl, -1, 1), *Y = rnd(&s, 3 * nv, 0, 0);
-  double *g[7] = {rnd(&s, nd, 0, 0), rnd(&s, 3, 0, 0), rnd(&s, 3, 0, 0), rnd(&s, 3 * nn, 0, 0),
-                  rnd(&s, 3 * nn, 0, 0), rnd(&s, 3 * nv, 0, 0), rnd(&s, z.n_blendshapes, 0, 0)};
+  double *g[7] = {rnd(&s, nd, 0, 0),
+                  rnd(&s, 3, 0, 0),
+                  rnd(&s, 3, 0, 0),
+                  rnd(&s, 3 * nn, 0, 0),
+                  rnd(&s, 3 * nn, 0, 0),
+                  rnd(&s, 3 * nv, 0, 0),
+                  rnd(&s, z.n_blendshapes, 0, 0)};
   hfc_character_params p = {theta, alpha, t, A, T, d, beta};
   hfc_character_grads all = {g[0], g[1], g[2], g[3], g[4], g[5], g[6]};
   hfc_character_grads pose = {.theta = g[0], .alpha = g[1], .t = g[2]};
   double *te = malloc((size_t)reps * sizeof *te), *tv = malloc((size_t)reps * sizeof *tv),
          *tp = malloc((size_t)reps * sizeof *tp);
   if (!te || !tv || !tp) return 1;
-  printf("character_eval: %zu vertices, %zu joints (%zu dofs), %zu influences, %zu nodes x %zu "
-         "slots, %zu landmarks, %zu blendshapes; %d reps, %d thread(s)\n",
-         nv, z.n_joints, nd, z.n_influences, nn, z.n_vertex_nodes, nl, z.n_blendshapes, reps,
-         hfc_threads_get());
+  printf(
+      "character_eval: %zu vertices, %zu joints (%zu dofs), %zu influences, %zu nodes x %zu "
+      "slots, %zu landmarks, %zu blendshapes; %d reps, %d thread(s)\n",
+      nv, z.n_joints, nd, z.n_influences, nn, z.n_vertex_nodes, nl, z.n_blendshapes, reps,
+      hfc_threads_get());
   for (int m = 0; m < 2; m++) {
     hfc_character_eval_opts opts = {m ? HFC_SKINNING_LBS : HFC_SKINNING_DQS};
     hfc_character_eval *ev = NULL;
@@ -88,13 +99,16 @@ int main(int argc, char **argv) {
       double t3 = now_s();
       te[r] = t1 - t0, tv[r] = t2 - t1, tp[r] = t3 - t2;
     }
-    double e0, v0, q0, e = median(te, reps, &e0), v = median(tv, reps, &v0), q = median(tp, reps, &q0);
-    printf("  %s  min:    eval %7.3f ms  VJP (all grads) %7.3f ms  eval+VJP %7.3f ms  "
-           "VJP (theta, alpha, t) %7.3f ms\n",
-           m ? "LBS" : "DQS", 1e3 * e0, 1e3 * v0, 1e3 * (e0 + v0), 1e3 * q0);
-    printf("  %s  median: eval %7.3f ms  VJP (all grads) %7.3f ms  eval+VJP %7.3f ms  "
-           "VJP (theta, alpha, t) %7.3f ms\n",
-           m ? "LBS" : "DQS", 1e3 * e, 1e3 * v, 1e3 * (e + v), 1e3 * q);
+    double e0, v0, q0, e = median(te, reps, &e0), v = median(tv, reps, &v0),
+                       q = median(tp, reps, &q0);
+    printf(
+        "  %s  min:    eval %7.3f ms  VJP (all grads) %7.3f ms  eval+VJP %7.3f ms  "
+        "VJP (theta, alpha, t) %7.3f ms\n",
+        m ? "LBS" : "DQS", 1e3 * e0, 1e3 * v0, 1e3 * (e0 + v0), 1e3 * q0);
+    printf(
+        "  %s  median: eval %7.3f ms  VJP (all grads) %7.3f ms  eval+VJP %7.3f ms  "
+        "VJP (theta, alpha, t) %7.3f ms\n",
+        m ? "LBS" : "DQS", 1e3 * e, 1e3 * v, 1e3 * (e + v), 1e3 * q);
     hfc_character_eval_free(ev);
   }
   hfc_character_free(c);

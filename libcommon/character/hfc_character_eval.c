@@ -152,9 +152,9 @@ int hfc_character_eval_create(const hfc_character *c, const hfc_character_eval_o
   HFC_RETURN_ERROR_IF(mode != HFC_SKINNING_DQS && mode != HFC_SKINNING_LBS, HFC_EINVAL,
                       "%s: unknown skinning mode %d", label, (int)mode);
   size_t nv = c->mesh->n_vertices;
-  HFC_RETURN_ERROR_IF(nv * c->n_influences >= UINT32_MAX ||
-                          (c->n_nodes && nv * c->n_vertex_nodes >= UINT32_MAX),
-                      HFC_EUNSUPPORTED, "%s: too many weight slots (%zu vertices)", label, nv);
+  HFC_RETURN_ERROR_IF(
+      nv * c->n_influences >= UINT32_MAX || (c->n_nodes && nv * c->n_vertex_nodes >= UINT32_MAX),
+      HFC_EUNSUPPORTED, "%s: too many weight slots (%zu vertices)", label, nv);
   int rc = HFC_OK;
   hfc_character_eval *ev = hfc_calloc_array(1, sizeof *ev);
   if (!ev) return HFC_ENOMEM;
@@ -193,23 +193,21 @@ int hfc_character_eval_create(const hfc_character *c, const hfc_character_eval_o
     HFC_NEW_ARRAY(ev->db, 8 * nv);
   }
   if (!ev->x0 || !ev->skin_w || !ev->node_w || !ev->g || !ev->x1 || !ev->x3 || !ev->Y || !ev->A ||
-      !ev->R || !ev->N || !ev->Q || !ev->lm || !ev->g3 || !ev->g1 || !ev->dM || !ev->dG || !ev->dQ ||
-      (mode == HFC_SKINNING_DQS && (!ev->blend || !ev->signs || !ev->db)))
+      !ev->R || !ev->N || !ev->Q || !ev->lm || !ev->g3 || !ev->g1 || !ev->dM || !ev->dG ||
+      !ev->dQ || (mode == HFC_SKINNING_DQS && (!ev->blend || !ev->signs || !ev->db)))
     HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory for the evaluator", label);
   for (size_t e = 0; e < nv3; e++) ev->x0[e] = c->mesh->positions[e];
   normalise_weights(c->skin_joints, c->skin_weights, nv, ev->n_inf, ev->skin_w);
   HFC_CHECK_GOTO(rc,
                  invert_table(c->skin_joints, ev->skin_w, nv * ev->n_inf, ev->n_inf, nj,
-                              &ev->joint_offsets, &ev->joint_slots, &ev->joint_verts,
-                              &ev->joint_w),
+                              &ev->joint_offsets, &ev->joint_slots, &ev->joint_verts, &ev->joint_w),
                  fail);
   if (nn) {
     for (size_t e = 0; e < 3 * nn; e++) ev->g[e] = c->graph_nodes[e];
     normalise_weights(c->vertex_nodes, c->vertex_node_weights, nv, ev->n_slots, ev->node_w);
     HFC_CHECK_GOTO(rc,
                    invert_table(c->vertex_nodes, ev->node_w, nv * ev->n_slots, ev->n_slots, nn,
-                                &ev->node_offsets, NULL, &ev->node_verts,
-                                &ev->node_w_inv),
+                                &ev->node_offsets, NULL, &ev->node_verts, &ev->node_w_inv),
                    fail);
   }
   *out = ev;
@@ -273,7 +271,8 @@ int hfc_character_eval_run(hfc_character_eval *ev, const hfc_character_params *p
   for (size_t l = 0; l < ev->nl; l++) {
     const double *g = G + 16 * (size_t)c->landmark_joints[l], *o = c->landmark_offsets + 3 * l;
     for (int r = 0; r < 3; r++)
-      ev->lm[3 * l + r] = g[4 * r] * o[0] + g[4 * r + 1] * o[1] + g[4 * r + 2] * o[2] + g[4 * r + 3];
+      ev->lm[3 * l + r] =
+          g[4 * r] * o[0] + g[4 * r + 1] * o[1] + g[4 * r + 2] * o[2] + g[4 * r + 3];
   }
   if (Y) memcpy(Y, ev->Y, 3 * ev->nv * sizeof *Y);
   if (landmarks) memcpy(landmarks, ev->lm, 3 * ev->nl * sizeof *landmarks);
@@ -374,8 +373,8 @@ int hfc_character_eval_vjp(hfc_character_eval *ev, const double *dY, const doubl
         if (nn) {
           memset(g1, 0, 3 * n * sizeof *g1);
           hfc_deform_embedded_vjp(n, ev->n_slots, c->vertex_nodes + i0 * ev->n_slots,
-                                  ev->node_w + i0 * ev->n_slots, ev->g, ev->R, ev->x1c + 3 * i0,
-                                  g3, g1, NULL, NULL);
+                                  ev->node_w + i0 * ev->n_slots, ev->g, ev->R, ev->x1c + 3 * i0, g3,
+                                  g1, NULL, NULL);
         } else {
           memcpy(g1, g3, 3 * n * sizeof *g1);
         }
@@ -453,7 +452,8 @@ void hfc_character_eval_normals(const hfc_character_eval *ev, double *normals) {
       double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
       double v[3] = {cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]};
       /* Twice the triangle's area times its unit normal: area weighting for free. */
-      double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+      double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                     u[0] * v[1] - u[1] * v[0]};
       const uint32_t tri[3] = {fv[o0], fv[o], fv[o + 1]};
       for (int t = 0; t < 3; t++)
         for (int r = 0; r < 3; r++) normals[3 * (size_t)tri[t] + r] += n[r];
@@ -461,7 +461,6 @@ void hfc_character_eval_normals(const hfc_character_eval *ev, double *normals) {
   }
   for (size_t i = 0; i < ev->nv; i++) {
     double *n = normals + 3 * i, l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (l > 0.0)
-      n[0] /= l, n[1] /= l, n[2] /= l;
+    if (l > 0.0) n[0] /= l, n[1] /= l, n[2] /= l;
   }
 }

@@ -40,7 +40,8 @@ static inline void hfc__m3_mul_tn(const double *A, const double *B, double *C) {
 static inline void hfc__m3_mul_nt(const double *A, const double *B, double *C) {
   for (int i = 0; i < 3; i++)
     for (int k = 0; k < 3; k++)
-      C[3 * i + k] = A[3 * i] * B[3 * k] + A[3 * i + 1] * B[3 * k + 1] + A[3 * i + 2] * B[3 * k + 2];
+      C[3 * i + k] =
+          A[3 * i] * B[3 * k] + A[3 * i + 1] * B[3 * k + 1] + A[3 * i + 2] * B[3 * k + 2];
 }
 static inline double hfc__dot9(const double *A, const double *B) {
   double s = 0.0;

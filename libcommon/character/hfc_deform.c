@@ -19,9 +19,8 @@ void hfc_deform_blendshapes(size_t n_shapes, const uint32_t *offsets, const uint
   }
 }
 
-void hfc_deform_blendshapes_vjp(size_t n_shapes, const uint32_t *offsets,
-                                const uint32_t *vertices, const float *deltas, const double *dx,
-                                double *dbeta) {
+void hfc_deform_blendshapes_vjp(size_t n_shapes, const uint32_t *offsets, const uint32_t *vertices,
+                                const float *deltas, const double *dx, double *dbeta) {
   if (!dbeta) return;
   for (size_t b = 0; b < n_shapes; b++) {
     double acc = 0.0;
@@ -46,7 +45,8 @@ void hfc_deform_node_rotations(size_t n_nodes, const double *A, double *R) {
 
 void hfc_deform_node_rotations_vjp(size_t n_nodes, const double *A, const double *dR, double *dA) {
   static const double zero[3] = {0, 0, 0};
-  for (size_t k = 0; k < n_nodes; k++) hfc_fk_rodrigues_vjp(A ? A + 3 * k : zero, dR + 9 * k, dA + 3 * k);
+  for (size_t k = 0; k < n_nodes; k++)
+    hfc_fk_rodrigues_vjp(A ? A + 3 * k : zero, dR + 9 * k, dA + 3 * k);
 }
 
 void hfc_deform_embedded(size_t n_vertices, size_t n_slots, const int32_t *nodes,
@@ -86,7 +86,8 @@ void hfc_deform_node_affines(size_t n_nodes, const double *g, const double *R, c
 }
 
 void hfc_deform_embedded_affine(size_t n_vertices, size_t n_slots, const int32_t *nodes,
-                                const double *weights, const double *N, const double *x, double *y) {
+                                const double *weights, const double *N, const double *x,
+                                double *y) {
   for (size_t i = 0; i < n_vertices; i++) {
     const int32_t *nd = nodes + i * n_slots;
     const double *wt = weights + i * n_slots, *p = x + 3 * i;
@@ -103,7 +104,8 @@ void hfc_deform_embedded_affine(size_t n_vertices, size_t n_slots, const int32_t
 
 void hfc_deform_embedded_vjp(size_t n_vertices, size_t n_slots, const int32_t *nodes,
                              const double *weights, const double *g, const double *R,
-                             const double *x, const double *dy, double *dx, double *dR, double *dT) {
+                             const double *x, const double *dy, double *dx, double *dR,
+                             double *dT) {
   for (size_t i = 0; i < n_vertices; i++) {
     const int32_t *nd = nodes + i * n_slots;
     const double *wt = weights + i * n_slots, *p = x + 3 * i, *gy = dy + 3 * i;

@@ -20,9 +20,8 @@
 void hfc_deform_blendshapes(size_t n_shapes, const uint32_t *offsets, const uint32_t *vertices,
                             const float *deltas, const double *beta, double *x);
 /* dbeta [n_shapes] += sum_e dx[vertex e] . delta_e. */
-void hfc_deform_blendshapes_vjp(size_t n_shapes, const uint32_t *offsets,
-                                const uint32_t *vertices, const float *deltas, const double *dx,
-                                double *dbeta);
+void hfc_deform_blendshapes_vjp(size_t n_shapes, const uint32_t *offsets, const uint32_t *vertices,
+                                const float *deltas, const double *dx, double *dbeta);
 
 /* R [9 * n_nodes] = R(A_k) for A [3 * n_nodes] (NULL: identities). */
 void hfc_deform_node_rotations(size_t n_nodes, const double *A, double *R);

@@ -17,13 +17,13 @@
 struct hfc_fk {
   const hfc_skeleton *s; /* borrowed */
   size_t max_joint_dofs;
-  double *B, *Binv;   /* [16 nj] rest world and inverse */
-  double *L;          /* [16 nj] posed local transforms (root without [R(alpha)|t]) */
-  double *G, *M;      /* [16 nj] */
-  double *W;          /* [16 nj] VJP workspace */
-  double *theta;      /* [n_dofs] copy of the last theta */
-  double *prefix;     /* [9 (max_joint_dofs + 1)] VJP workspace */
-  double *rots;       /* [9 max_joint_dofs] VJP workspace */
+  double *B, *Binv; /* [16 nj] rest world and inverse */
+  double *L;        /* [16 nj] posed local transforms (root without [R(alpha)|t]) */
+  double *G, *M;    /* [16 nj] */
+  double *W;        /* [16 nj] VJP workspace */
+  double *theta;    /* [n_dofs] copy of the last theta */
+  double *prefix;   /* [9 (max_joint_dofs + 1)] VJP workspace */
+  double *rots;     /* [9 max_joint_dofs] VJP workspace */
   double alpha[3], Ralpha[9], P[16];
 };
 
@@ -98,8 +98,7 @@ static void axis_rotation(const double axis[3], double angle, double R[9], doubl
 
 /* Inverse of an affine 4x4 (general 3x3 block). */
 static int affine_inverse(const double *M, double *Mi) {
-  double a = M[0], b = M[1], c = M[2], d = M[4], e = M[5], f = M[6], g = M[8], h = M[9],
-         k = M[10];
+  double a = M[0], b = M[1], c = M[2], d = M[4], e = M[5], f = M[6], g = M[8], h = M[9], k = M[10];
   double det = a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g);
   if (!(fabs(det) > 1e-300) || !isfinite(det)) return -1;
   double r = 1.0 / det;

@@ -227,9 +227,12 @@ void hfc_skinning_dqs_vjp_vertices(size_t n_vertices, const double *blend, const
     const double w = c[0], qx = c[1], qy = c[2], qz = c[3], *v = c + 1, *ev = e + 1;
     double dc[4], de[4];
     dc[0] = 2 * (qz * (G[3] - G[1]) + qy * (G[2] - G[6]) + qx * (G[7] - G[5]));
-    dc[1] = 2 * (-2 * qx * (G[4] + G[8]) + qy * (G[1] + G[3]) + qz * (G[2] + G[6]) + w * (G[7] - G[5]));
-    dc[2] = 2 * (-2 * qy * (G[0] + G[8]) + qx * (G[1] + G[3]) + qz * (G[5] + G[7]) + w * (G[2] - G[6]));
-    dc[3] = 2 * (-2 * qz * (G[0] + G[4]) + qx * (G[2] + G[6]) + qy * (G[5] + G[7]) + w * (G[3] - G[1]));
+    dc[1] =
+        2 * (-2 * qx * (G[4] + G[8]) + qy * (G[1] + G[3]) + qz * (G[2] + G[6]) + w * (G[7] - G[5]));
+    dc[2] =
+        2 * (-2 * qy * (G[0] + G[8]) + qx * (G[1] + G[3]) + qz * (G[5] + G[7]) + w * (G[2] - G[6]));
+    dc[3] =
+        2 * (-2 * qz * (G[0] + G[4]) + qx * (G[2] + G[6]) + qy * (G[5] + G[7]) + w * (G[3] - G[1]));
     /* t = 2 (w ev - ew v + v x ev) */
     dc[0] += 2 * (ev[0] * g[0] + ev[1] * g[1] + ev[2] * g[2]);
     dc[1] += -2 * e[0] * g[0] + 2 * (ev[1] * g[2] - ev[2] * g[1]);

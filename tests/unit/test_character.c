@@ -12,9 +12,14 @@
 #include "core/hfc_error.h"
 #include "hfc_test_character.h"
 
-static const hfc_test_character_size SIZE = {
-    .n_vertices = 40, .n_joints = 7, .n_influences = 3, .n_nodes = 6, .n_vertex_nodes = 3,
-    .n_landmarks = 4, .n_blendshapes = 2, .max_joint_dofs = 2};
+static const hfc_test_character_size SIZE = {.n_vertices = 40,
+                                             .n_joints = 7,
+                                             .n_influences = 3,
+                                             .n_nodes = 6,
+                                             .n_vertex_nodes = 3,
+                                             .n_landmarks = 4,
+                                             .n_blendshapes = 2,
+                                             .max_joint_dofs = 2};
 
 static void test_create_zeroed(void **state) {
   (void)state;
@@ -31,9 +36,9 @@ static void test_create_zeroed(void **state) {
   hfc_character_free(NULL);
 }
 
-#define SAME_BLOCK(a, b, n)                       \
-  do {                                            \
-    assert_true((a) != (b));                      \
+#define SAME_BLOCK(a, b, n)                           \
+  do {                                                \
+    assert_true((a) != (b));                          \
     assert_memory_equal((a), (b), (n) * sizeof *(a)); \
   } while (0)
 
@@ -100,7 +105,9 @@ static void test_skeleton_helpers(void **state) {
   for (size_t j = 1; j < s->n_joints; j++) {
     const double *P = B + 16 * (size_t)s->parents[j], *L = s->rest_local + 16 * j;
     for (int r = 0; r < 3; r++)
-      HFC_ASSERT_NEAR(B[16 * j + 4 * r + 3], P[4 * r] * L[3] + P[4 * r + 1] * L[7] + P[4 * r + 2] * L[11] + P[4 * r + 3], 1e-14);
+      HFC_ASSERT_NEAR(B[16 * j + 4 * r + 3],
+                      P[4 * r] * L[3] + P[4 * r + 1] * L[7] + P[4 * r + 2] * L[11] + P[4 * r + 3],
+                      1e-14);
   }
   hfc_skeleton copy;
   HFC_ASSERT_OK(hfc_skeleton_copy(s, &copy));

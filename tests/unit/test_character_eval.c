@@ -19,9 +19,14 @@
 
 #define FD_H 1e-6
 
-static const hfc_test_character_size SMALL = {
-    .n_vertices = 60, .n_joints = 9, .n_influences = 4, .n_nodes = 10, .n_vertex_nodes = 4,
-    .n_landmarks = 6, .n_blendshapes = 3, .max_joint_dofs = 3};
+static const hfc_test_character_size SMALL = {.n_vertices = 60,
+                                              .n_joints = 9,
+                                              .n_influences = 4,
+                                              .n_nodes = 10,
+                                              .n_vertex_nodes = 4,
+                                              .n_landmarks = 6,
+                                              .n_blendshapes = 3,
+                                              .max_joint_dofs = 3};
 
 /* Parameter and gradient arrays sized for one character. */
 typedef struct {
@@ -43,8 +48,10 @@ static void vec_alloc(const hfc_character *c, vec *v) {
 static void vec_free(vec *v) { free(v->theta), free(v->A), free(v->T), free(v->d), free(v->beta); }
 static void vec_random(vec *v, uint64_t *s) {
   for (size_t e = 0; e < v->nd; e++) v->theta[e] = hfc_tc_range(s, -1, 1);
-  for (int a = 0; a < 3; a++) v->alpha[a] = hfc_tc_range(s, -1, 1), v->t[a] = hfc_tc_range(s, -1, 1);
-  for (size_t e = 0; e < 3 * v->nn; e++) v->A[e] = hfc_tc_range(s, -0.6, 0.6), v->T[e] = hfc_tc_range(s, -0.1, 0.1);
+  for (int a = 0; a < 3; a++)
+    v->alpha[a] = hfc_tc_range(s, -1, 1), v->t[a] = hfc_tc_range(s, -1, 1);
+  for (size_t e = 0; e < 3 * v->nn; e++)
+    v->A[e] = hfc_tc_range(s, -0.6, 0.6), v->T[e] = hfc_tc_range(s, -0.1, 0.1);
   for (size_t e = 0; e < 3 * v->nv; e++) v->d[e] = hfc_tc_range(s, -0.05, 0.05);
   for (size_t e = 0; e < v->nb; e++) v->beta[e] = hfc_tc_range(s, -1, 1);
 }
@@ -112,10 +119,10 @@ static void gradient_check(hfc_skinning_mode mode, const double *use_rY, int use
     const char *name;
     double *param, *grad;
     size_t len;
-  } groups[] = {{"theta", p.theta, g.theta, p.nd}, {"alpha", p.alpha, g.alpha, 3},
-                {"t", p.t, g.t, 3},                {"A", p.A, g.A, 3 * p.nn},
-                {"T", p.T, g.T, 3 * p.nn},         {"d", p.d, g.d, 3 * nv},
-                {"beta", p.beta, g.beta, p.nb}};
+  } groups[] = {
+      {"theta", p.theta, g.theta, p.nd}, {"alpha", p.alpha, g.alpha, 3}, {"t", p.t, g.t, 3},
+      {"A", p.A, g.A, 3 * p.nn},         {"T", p.T, g.T, 3 * p.nn},      {"d", p.d, g.d, 3 * nv},
+      {"beta", p.beta, g.beta, p.nb}};
   printf("%s, from %s%s:", mode == HFC_SKINNING_DQS ? "DQS" : "LBS", dY ? "Y" : "",
          dL ? (dY ? " and landmarks" : "landmarks") : "");
   for (size_t k = 0; k < sizeof groups / sizeof groups[0]; k++) {
@@ -169,7 +176,9 @@ static void test_rest_pose(void **state) {
     for (size_t l = 0; l < c->n_landmarks; l++) {
       const double *b = B + 16 * (size_t)c->landmark_joints[l], *o = c->landmark_offsets + 3 * l;
       for (int r = 0; r < 3; r++)
-        HFC_ASSERT_NEAR(lm[3 * l + r], b[4 * r] * o[0] + b[4 * r + 1] * o[1] + b[4 * r + 2] * o[2] + b[4 * r + 3], 1e-12);
+        HFC_ASSERT_NEAR(lm[3 * l + r],
+                        b[4 * r] * o[0] + b[4 * r + 1] * o[1] + b[4 * r + 2] * o[2] + b[4 * r + 3],
+                        1e-12);
     }
     free(B), free(Y);
     vec_free(&p);
@@ -200,10 +209,16 @@ static void test_rigid_root_motion(void **state) {
     for (size_t i = 0; i < nv; i++) {
       const float *x = c->mesh->positions + 3 * i;
       for (int r = 0; r < 3; r++) {
-        HFC_ASSERT_NEAR(Y[3 * i + r], R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2] + t[r], 1e-12);
-        HFC_ASSERT_NEAR(n1[3 * i + r], R[3 * r] * n0[3 * i] + R[3 * r + 1] * n0[3 * i + 1] + R[3 * r + 2] * n0[3 * i + 2], 1e-12);
+        HFC_ASSERT_NEAR(Y[3 * i + r],
+                        R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2] + t[r], 1e-12);
+        HFC_ASSERT_NEAR(
+            n1[3 * i + r],
+            R[3 * r] * n0[3 * i] + R[3 * r + 1] * n0[3 * i + 1] + R[3 * r + 2] * n0[3 * i + 2],
+            1e-12);
       }
-      HFC_ASSERT_NEAR(n0[3 * i] * n0[3 * i] + n0[3 * i + 1] * n0[3 * i + 1] + n0[3 * i + 2] * n0[3 * i + 2], 1.0, 1e-12);
+      HFC_ASSERT_NEAR(
+          n0[3 * i] * n0[3 * i] + n0[3 * i + 1] * n0[3 * i + 1] + n0[3 * i + 2] * n0[3 * i + 2],
+          1.0, 1e-12);
     }
     hfc_character_eval_free(ev);
   }
@@ -280,9 +295,14 @@ static double *run_all(hfc_character_eval *ev, vec *p, vec *g, const double *rY,
 
 static void test_threads_deterministic(void **state) {
   (void)state;
-  const hfc_test_character_size z = {.n_vertices = 3000, .n_joints = 30, .n_influences = 6,
-                                     .n_nodes = 200, .n_vertex_nodes = 6, .n_landmarks = 10,
-                                     .n_blendshapes = 4, .max_joint_dofs = 3};
+  const hfc_test_character_size z = {.n_vertices = 3000,
+                                     .n_joints = 30,
+                                     .n_influences = 6,
+                                     .n_nodes = 200,
+                                     .n_vertex_nodes = 6,
+                                     .n_landmarks = 10,
+                                     .n_blendshapes = 4,
+                                     .max_joint_dofs = 3};
   hfc_character *c = NULL;
   assert_int_equal(hfc_tc_character(31, &z, &c), 0);
   int saved = hfc_threads_get();
@@ -323,9 +343,14 @@ static void test_benchmark_size(void **state) {
   (void)state;
   /* The size of bench/character_eval.sh: one evaluation and VJP must work and be finite; the
    * printed times are information only (no limit: the machine is shared). */
-  const hfc_test_character_size z = {.n_vertices = 13380, .n_joints = 160, .n_influences = 8,
-                                     .n_nodes = 1500, .n_vertex_nodes = 8, .n_landmarks = 27,
-                                     .n_blendshapes = 0, .max_joint_dofs = 3};
+  const hfc_test_character_size z = {.n_vertices = 13380,
+                                     .n_joints = 160,
+                                     .n_influences = 8,
+                                     .n_nodes = 1500,
+                                     .n_vertex_nodes = 8,
+                                     .n_landmarks = 27,
+                                     .n_blendshapes = 0,
+                                     .max_joint_dofs = 3};
   hfc_character *c = NULL;
   assert_int_equal(hfc_tc_character(1, &z, &c), 0);
   hfc_character_eval *ev = NULL;
@@ -353,9 +378,10 @@ static void test_benchmark_size(void **state) {
   for (size_t e = 0; e < p.nd; e++) sum += fabs(g.theta[e]);
   for (size_t e = 0; e < 3 * p.nn; e++) sum += fabs(g.A[e]);
   assert_true(isfinite(sum) && sum > 0.0);
-  printf("13380 vertices, 160 joints, 8 influences, 1500 nodes (DQS, %d thread(s)): eval %.2f ms, "
-         "VJP %.2f ms (one cold call each)\n",
-         hfc_threads_get(), 1e3 * (t1 - t0), 1e3 * (t2 - t1));
+  printf(
+      "13380 vertices, 160 joints, 8 influences, 1500 nodes (DQS, %d thread(s)): eval %.2f ms, "
+      "VJP %.2f ms (one cold call each)\n",
+      hfc_threads_get(), 1e3 * (t1 - t0), 1e3 * (t2 - t1));
   free(rY);
   vec_free(&p), vec_free(&g);
   hfc_character_eval_free(ev);
@@ -364,9 +390,12 @@ static void test_benchmark_size(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_rest_pose),          cmocka_unit_test(test_rigid_root_motion),
-      cmocka_unit_test(test_gradient_full_map),  cmocka_unit_test(test_subsets_and_errors),
-      cmocka_unit_test(test_threads_deterministic), cmocka_unit_test(test_benchmark_size),
+      cmocka_unit_test(test_rest_pose),
+      cmocka_unit_test(test_rigid_root_motion),
+      cmocka_unit_test(test_gradient_full_map),
+      cmocka_unit_test(test_subsets_and_errors),
+      cmocka_unit_test(test_threads_deterministic),
+      cmocka_unit_test(test_benchmark_size),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

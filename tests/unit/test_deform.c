@@ -30,8 +30,10 @@ static void make_case(uint64_t seed, ed_case *k) {
     for (size_t m = 0; m < NS; m++) k->w[i * NS + m] = wf[i * NS + m] / sum;
   }
   for (size_t e = 0; e < 3 * NN; e++)
-    k->g[e] = hfc_tc_range(&s, -1, 1), k->A[e] = hfc_tc_range(&s, -1, 1), k->T[e] = hfc_tc_range(&s, -0.2, 0.2);
-  for (size_t e = 0; e < 3 * NV; e++) k->x[e] = hfc_tc_range(&s, -1, 1), k->r[e] = hfc_tc_range(&s, -1, 1);
+    k->g[e] = hfc_tc_range(&s, -1, 1), k->A[e] = hfc_tc_range(&s, -1, 1),
+    k->T[e] = hfc_tc_range(&s, -0.2, 0.2);
+  for (size_t e = 0; e < 3 * NV; e++)
+    k->x[e] = hfc_tc_range(&s, -1, 1), k->r[e] = hfc_tc_range(&s, -1, 1);
 }
 
 static double ed_loss(const ed_case *k) {

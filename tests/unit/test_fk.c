@@ -56,9 +56,9 @@ static double rodrigues_fd(const double w[3], uint64_t *s) {
 static void test_rodrigues_gradient(void **state) {
   (void)state;
   uint64_t s = 11;
-  const double cases[][3] = {{0, 0, 0},        {1e-9, -2e-9, 3e-9}, {1e-4, 2e-4, -1e-4},
-                             {0.03, 0.02, 0.01}, {0.3, -0.7, 0.2},  {1.5, 1.0, -2.0},
-                             {0, 0, 3.1},      {0.05, 0, 0}};
+  const double cases[][3] = {{0, 0, 0},          {1e-9, -2e-9, 3e-9}, {1e-4, 2e-4, -1e-4},
+                             {0.03, 0.02, 0.01}, {0.3, -0.7, 0.2},    {1.5, 1.0, -2.0},
+                             {0, 0, 3.1},        {0.05, 0, 0}};
   double worst = 0.0;
   for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
     double e = rodrigues_fd(cases[c], &s);
@@ -96,7 +96,9 @@ static void test_chain_conventions(void **state) {
   HFC_ASSERT_NEAR(G[16 + 9], 1.0, 1e-15);
   /* M_1 maps the child's rest origin (2, 0, 0) to its posed origin. */
   double x[3] = {2, 0, 0}, y[3];
-  for (int r = 0; r < 3; r++) y[r] = M[16 + 4 * r] * x[0] + M[16 + 4 * r + 1] * x[1] + M[16 + 4 * r + 2] * x[2] + M[16 + 4 * r + 3];
+  for (int r = 0; r < 3; r++)
+    y[r] = M[16 + 4 * r] * x[0] + M[16 + 4 * r + 1] * x[1] + M[16 + 4 * r + 2] * x[2] +
+           M[16 + 4 * r + 3];
   HFC_ASSERT_NEAR(y[0], 1.0, 1e-15);
   HFC_ASSERT_NEAR(y[1], 1.0, 1e-15);
   HFC_ASSERT_NEAR(y[2], 5.0, 1e-15);
@@ -121,7 +123,8 @@ static void test_rest_pose(void **state) {
   double worst = 0.0;
   for (size_t j = 0; j < s.n_joints; j++)
     for (int e = 0; e < 16; e++) {
-      double dm = fabs(M[16 * j + e] - (e % 5 == 0 ? 1.0 : 0.0)), dg = fabs(G[16 * j + e] - B[16 * j + e]);
+      double dm = fabs(M[16 * j + e] - (e % 5 == 0 ? 1.0 : 0.0)),
+             dg = fabs(G[16 * j + e] - B[16 * j + e]);
       if (dm > worst) worst = dm;
       HFC_ASSERT_NEAR(dg, 0.0, 1e-14);
     }
@@ -158,8 +161,10 @@ static void test_fk_gradient(void **state) {
     assert_non_null(theta && gth && fth && rG && rM);
     double alpha[3], t[3], ga[3] = {0}, gt[3] = {0}, fa[3], ft[3];
     for (size_t d = 0; d < nd; d++) theta[d] = hfc_tc_range(&st, -1.5, 1.5);
-    for (int a = 0; a < 3; a++) alpha[a] = hfc_tc_range(&st, -1, 1), t[a] = hfc_tc_range(&st, -1, 1);
-    for (size_t e = 0; e < 16 * nj; e++) rG[e] = hfc_tc_range(&st, -1, 1), rM[e] = hfc_tc_range(&st, -1, 1);
+    for (int a = 0; a < 3; a++)
+      alpha[a] = hfc_tc_range(&st, -1, 1), t[a] = hfc_tc_range(&st, -1, 1);
+    for (size_t e = 0; e < 16 * nj; e++)
+      rG[e] = hfc_tc_range(&st, -1, 1), rM[e] = hfc_tc_range(&st, -1, 1);
     /* One VJP from dG and dM together. */
     fk_loss(fk, nj, theta, alpha, t, rG, rM);
     hfc_fk_vjp(fk, rG, rM, gth, ga, gt);
@@ -203,9 +208,10 @@ static void test_fk_gradient(void **state) {
     hfc_fk_free(fk);
     hfc_skeleton_clear(&s);
   }
-  printf("FK VJP (theta, alpha, t from dG and dM; 4 random 12-joint trees): max relative error "
-         "%.2e\n",
-         worst);
+  printf(
+      "FK VJP (theta, alpha, t from dG and dM; 4 random 12-joint trees): max relative error "
+      "%.2e\n",
+      worst);
 }
 
 static void test_fk_rejects(void **state) {
@@ -227,7 +233,7 @@ static void test_fk_rejects(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_rodrigues_value),  cmocka_unit_test(test_rodrigues_gradient),
+      cmocka_unit_test(test_rodrigues_value),   cmocka_unit_test(test_rodrigues_gradient),
       cmocka_unit_test(test_chain_conventions), cmocka_unit_test(test_rest_pose),
       cmocka_unit_test(test_fk_gradient),       cmocka_unit_test(test_fk_rejects),
   };

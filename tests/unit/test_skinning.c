@@ -33,7 +33,8 @@ static void make_case(uint64_t seed, skin_case *k) {
     for (size_t m = 0; m < NI; m++) sum += wf[i * NI + m];
     for (size_t m = 0; m < NI; m++) k->weights[i * NI + m] = wf[i * NI + m] / sum;
   }
-  for (size_t e = 0; e < 3 * NV; e++) k->x[e] = hfc_tc_range(&s, -1, 1), k->r[e] = hfc_tc_range(&s, -1, 1);
+  for (size_t e = 0; e < 3 * NV; e++)
+    k->x[e] = hfc_tc_range(&s, -1, 1), k->r[e] = hfc_tc_range(&s, -1, 1);
   for (size_t j = 0; j < NJ; j++) hfc_tc_rigid(&s, 1.0, k->M + 16 * j);
   hfc_skinning_dq_from_transforms(NJ, k->M, k->Q);
 }
@@ -47,7 +48,8 @@ static double dot(const double *a, const double *b, size_t n) {
 enum { LBS, DQS, DQS_OF_M };
 
 /* L = <r, skin(x)> with LBS(M), DQS(Q) or DQS(dq(M)). */
-static double loss(const skin_case *k, int which, const double *x, const double *M, const double *Q) {
+static double loss(const skin_case *k, int which, const double *x, const double *M,
+                   const double *Q) {
   double y[3 * NV], Qm[8 * NJ];
   if (which == LBS) {
     hfc_skinning_lbs(NV, NI, k->joints, k->weights, M, x, y);
@@ -62,8 +64,8 @@ static double loss(const skin_case *k, int which, const double *x, const double 
 }
 
 /* Central differences of loss by every element of v (len), perturbed in place. */
-static void fd(const skin_case *k, int which, double *x, double *M, double *Q, double *v, size_t len,
-               double *out) {
+static void fd(const skin_case *k, int which, double *x, double *M, double *Q, double *v,
+               size_t len, double *out) {
   for (size_t e = 0; e < len; e++) {
     double keep = v[e];
     v[e] = keep + FD_H;
@@ -77,7 +79,8 @@ static void fd(const skin_case *k, int which, double *x, double *M, double *Q, d
 
 /* Rows 0..2 of each 4x4: the last row is constant and has no gradient. */
 static void drop_last_rows(double *m, size_t nj) {
-  for (size_t j = 0; j < nj; j++) m[16 * j + 12] = m[16 * j + 13] = m[16 * j + 14] = m[16 * j + 15] = 0.0;
+  for (size_t j = 0; j < nj; j++)
+    m[16 * j + 12] = m[16 * j + 13] = m[16 * j + 14] = m[16 * j + 15] = 0.0;
 }
 
 static void test_lbs_gradient(void **state) {
@@ -119,7 +122,8 @@ static void test_dqs_gradient(void **state) {
       for (size_t m = 0; m < NI; m++) {
         if (k.joints[i * NI + m] < 0) continue;
         for (int a = 0; a < 8; a++)
-          dQ2[8 * k.joints[i * NI + m] + a] += k.weights[i * NI + m] * signs[i * NI + m] * db[8 * i + a];
+          dQ2[8 * k.joints[i * NI + m] + a] +=
+              k.weights[i * NI + m] * signs[i * NI + m] * db[8 * i + a];
       }
     HFC_ASSERT_NEAR(hfc_tc_rel_err(dQ2, dQ, 8 * NJ), 0.0, 1e-14);
     HFC_ASSERT_NEAR(hfc_tc_rel_err(dx2, dx, 3 * NV), 0.0, 1e-14);
@@ -142,7 +146,8 @@ static void test_dqs_gradient(void **state) {
 static void test_dq_from_transforms_gradient(void **state) {
   (void)state;
   /* Each rotation branch (w, x, y, z largest) on its own, by finite differences of Q(M). */
-  const double angles[4][3] = {{0.3, 0.2, -0.1}, {3.0, 0.1, 0.2}, {0.1, 3.0, -0.2}, {0.2, -0.1, 3.0}};
+  const double angles[4][3] = {
+      {0.3, 0.2, -0.1}, {3.0, 0.1, 0.2}, {0.1, 3.0, -0.2}, {0.2, -0.1, 3.0}};
   uint64_t s = 5;
   double worst = 0.0;
   for (int b = 0; b < 4; b++) {
@@ -191,7 +196,8 @@ static void test_dqs_rigid(void **state) {
   for (size_t i = 0; i < NV; i++) {
     double ref[3], n = 0.0, e = 0.0;
     for (int r = 0; r < 3; r++) {
-      ref[r] = k.M[4 * r] * k.x[3 * i] + k.M[4 * r + 1] * k.x[3 * i + 1] + k.M[4 * r + 2] * k.x[3 * i + 2] + k.M[4 * r + 3];
+      ref[r] = k.M[4 * r] * k.x[3 * i] + k.M[4 * r + 1] * k.x[3 * i + 1] +
+               k.M[4 * r + 2] * k.x[3 * i + 2] + k.M[4 * r + 3];
       n += ref[r] * ref[r];
       e += (y[3 * i + r] - ref[r]) * (y[3 * i + r] - ref[r]);
     }
@@ -228,7 +234,8 @@ static void test_twisted_cylinder(void **state) {
   for (size_t r = 0; r < RINGS; r++)
     for (size_t s = 0; s < SEGS; s++) {
       double phi = 2 * M_PI * (double)s / SEGS, *p = x + 3 * vid(r, s);
-      p[0] = radius * cos(phi), p[1] = -1.0 + 2.0 * (double)r / (RINGS - 1), p[2] = radius * sin(phi);
+      p[0] = radius * cos(phi), p[1] = -1.0 + 2.0 * (double)r / (RINGS - 1),
+      p[2] = radius * sin(phi);
     }
   size_t bottom = RINGS * SEGS, top = bottom + 1, nt = 0;
   x[3 * bottom] = x[3 * bottom + 2] = x[3 * top] = x[3 * top + 2] = 0.0;
@@ -242,8 +249,12 @@ static void test_twisted_cylinder(void **state) {
       nt += 2;
     }
   for (size_t s = 0; s < SEGS; s++) {
-    uint32_t t1[6] = {(uint32_t)bottom, (uint32_t)vid(0, s), (uint32_t)vid(0, s + 1),
-                      (uint32_t)top, (uint32_t)vid(RINGS - 1, s + 1), (uint32_t)vid(RINGS - 1, s)};
+    uint32_t t1[6] = {(uint32_t)bottom,
+                      (uint32_t)vid(0, s),
+                      (uint32_t)vid(0, s + 1),
+                      (uint32_t)top,
+                      (uint32_t)vid(RINGS - 1, s + 1),
+                      (uint32_t)vid(RINGS - 1, s)};
     memcpy(tri + 3 * nt, t1, sizeof t1);
     nt += 2;
   }
@@ -274,8 +285,10 @@ static void test_twisted_cylinder(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_lbs_gradient),     cmocka_unit_test(test_dqs_gradient),
-      cmocka_unit_test(test_dq_from_transforms_gradient), cmocka_unit_test(test_dqs_rigid),
+      cmocka_unit_test(test_lbs_gradient),
+      cmocka_unit_test(test_dqs_gradient),
+      cmocka_unit_test(test_dq_from_transforms_gradient),
+      cmocka_unit_test(test_dqs_rigid),
       cmocka_unit_test(test_twisted_cylinder),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
