@@ -239,9 +239,22 @@ static int ref_backward_weights(hfc_nn_conv_plan *p, const float *x, const float
 const hfc_nn_conv_backend hfc_nn_conv_backend_ref = {
     "ref", ref_plan_create, ref_plan_free, ref_forward, ref_backward_data, ref_backward_weights};
 
-const hfc_nn_conv_backend *hfc_nn_conv_backend_default(void) { return &hfc_nn_conv_backend_ref; }
+#ifdef HFC_HAVE_DNNL
+extern const hfc_nn_conv_backend hfc_nn_conv_backend_dnnl; /* hfc_nn_conv_dnnl.c */
+#endif
+
+const hfc_nn_conv_backend *hfc_nn_conv_backend_default(void) {
+#ifdef HFC_HAVE_DNNL
+  return &hfc_nn_conv_backend_dnnl;
+#else
+  return &hfc_nn_conv_backend_ref;
+#endif
+}
 
 const hfc_nn_conv_backend *hfc_nn_conv_backend_find(const char *name) {
   if (name && strcmp(name, "ref") == 0) return &hfc_nn_conv_backend_ref;
+#ifdef HFC_HAVE_DNNL
+  if (name && strcmp(name, "dnnl") == 0) return &hfc_nn_conv_backend_dnnl;
+#endif
   return NULL;
 }
