@@ -46,38 +46,38 @@ static void mat_mul(const double *a, const double *b, double *out) {
 /* General inverse by cofactors; -1 when singular. */
 static int mat_invert(const double *m, double *out) {
   double inv[16];
-  inv[0] = m[5] * m[10] * m[15] - m[5] * m[11] * m[14] - m[9] * m[6] * m[15] +
-           m[9] * m[7] * m[14] + m[13] * m[6] * m[11] - m[13] * m[7] * m[10];
+  inv[0] = m[5] * m[10] * m[15] - m[5] * m[11] * m[14] - m[9] * m[6] * m[15] + m[9] * m[7] * m[14] +
+           m[13] * m[6] * m[11] - m[13] * m[7] * m[10];
   inv[4] = -m[4] * m[10] * m[15] + m[4] * m[11] * m[14] + m[8] * m[6] * m[15] -
            m[8] * m[7] * m[14] - m[12] * m[6] * m[11] + m[12] * m[7] * m[10];
-  inv[8] = m[4] * m[9] * m[15] - m[4] * m[11] * m[13] - m[8] * m[5] * m[15] +
-           m[8] * m[7] * m[13] + m[12] * m[5] * m[11] - m[12] * m[7] * m[9];
+  inv[8] = m[4] * m[9] * m[15] - m[4] * m[11] * m[13] - m[8] * m[5] * m[15] + m[8] * m[7] * m[13] +
+           m[12] * m[5] * m[11] - m[12] * m[7] * m[9];
   inv[12] = -m[4] * m[9] * m[14] + m[4] * m[10] * m[13] + m[8] * m[5] * m[14] -
             m[8] * m[6] * m[13] - m[12] * m[5] * m[10] + m[12] * m[6] * m[9];
   inv[1] = -m[1] * m[10] * m[15] + m[1] * m[11] * m[14] + m[9] * m[2] * m[15] -
            m[9] * m[3] * m[14] - m[13] * m[2] * m[11] + m[13] * m[3] * m[10];
-  inv[5] = m[0] * m[10] * m[15] - m[0] * m[11] * m[14] - m[8] * m[2] * m[15] +
-           m[8] * m[3] * m[14] + m[12] * m[2] * m[11] - m[12] * m[3] * m[10];
-  inv[9] = -m[0] * m[9] * m[15] + m[0] * m[11] * m[13] + m[8] * m[1] * m[15] -
-           m[8] * m[3] * m[13] - m[12] * m[1] * m[11] + m[12] * m[3] * m[9];
-  inv[13] = m[0] * m[9] * m[14] - m[0] * m[10] * m[13] - m[8] * m[1] * m[14] +
-            m[8] * m[2] * m[13] + m[12] * m[1] * m[10] - m[12] * m[2] * m[9];
-  inv[2] = m[1] * m[6] * m[15] - m[1] * m[7] * m[14] - m[5] * m[2] * m[15] +
-           m[5] * m[3] * m[14] + m[13] * m[2] * m[7] - m[13] * m[3] * m[6];
-  inv[6] = -m[0] * m[6] * m[15] + m[0] * m[7] * m[14] + m[4] * m[2] * m[15] -
-           m[4] * m[3] * m[14] - m[12] * m[2] * m[7] + m[12] * m[3] * m[6];
-  inv[10] = m[0] * m[5] * m[15] - m[0] * m[7] * m[13] - m[4] * m[1] * m[15] +
-            m[4] * m[3] * m[13] + m[12] * m[1] * m[7] - m[12] * m[3] * m[5];
-  inv[14] = -m[0] * m[5] * m[14] + m[0] * m[6] * m[13] + m[4] * m[1] * m[14] -
-            m[4] * m[2] * m[13] - m[12] * m[1] * m[6] + m[12] * m[2] * m[5];
-  inv[3] = -m[1] * m[6] * m[11] + m[1] * m[7] * m[10] + m[5] * m[2] * m[11] -
-           m[5] * m[3] * m[10] - m[9] * m[2] * m[7] + m[9] * m[3] * m[6];
-  inv[7] = m[0] * m[6] * m[11] - m[0] * m[7] * m[10] - m[4] * m[2] * m[11] +
-           m[4] * m[3] * m[10] + m[8] * m[2] * m[7] - m[8] * m[3] * m[6];
-  inv[11] = -m[0] * m[5] * m[11] + m[0] * m[7] * m[9] + m[4] * m[1] * m[11] -
-            m[4] * m[3] * m[9] - m[8] * m[1] * m[7] + m[8] * m[3] * m[5];
-  inv[15] = m[0] * m[5] * m[10] - m[0] * m[6] * m[9] - m[4] * m[1] * m[10] +
-            m[4] * m[2] * m[9] + m[8] * m[1] * m[6] - m[8] * m[2] * m[5];
+  inv[5] = m[0] * m[10] * m[15] - m[0] * m[11] * m[14] - m[8] * m[2] * m[15] + m[8] * m[3] * m[14] +
+           m[12] * m[2] * m[11] - m[12] * m[3] * m[10];
+  inv[9] = -m[0] * m[9] * m[15] + m[0] * m[11] * m[13] + m[8] * m[1] * m[15] - m[8] * m[3] * m[13] -
+           m[12] * m[1] * m[11] + m[12] * m[3] * m[9];
+  inv[13] = m[0] * m[9] * m[14] - m[0] * m[10] * m[13] - m[8] * m[1] * m[14] + m[8] * m[2] * m[13] +
+            m[12] * m[1] * m[10] - m[12] * m[2] * m[9];
+  inv[2] = m[1] * m[6] * m[15] - m[1] * m[7] * m[14] - m[5] * m[2] * m[15] + m[5] * m[3] * m[14] +
+           m[13] * m[2] * m[7] - m[13] * m[3] * m[6];
+  inv[6] = -m[0] * m[6] * m[15] + m[0] * m[7] * m[14] + m[4] * m[2] * m[15] - m[4] * m[3] * m[14] -
+           m[12] * m[2] * m[7] + m[12] * m[3] * m[6];
+  inv[10] = m[0] * m[5] * m[15] - m[0] * m[7] * m[13] - m[4] * m[1] * m[15] + m[4] * m[3] * m[13] +
+            m[12] * m[1] * m[7] - m[12] * m[3] * m[5];
+  inv[14] = -m[0] * m[5] * m[14] + m[0] * m[6] * m[13] + m[4] * m[1] * m[14] - m[4] * m[2] * m[13] -
+            m[12] * m[1] * m[6] + m[12] * m[2] * m[5];
+  inv[3] = -m[1] * m[6] * m[11] + m[1] * m[7] * m[10] + m[5] * m[2] * m[11] - m[5] * m[3] * m[10] -
+           m[9] * m[2] * m[7] + m[9] * m[3] * m[6];
+  inv[7] = m[0] * m[6] * m[11] - m[0] * m[7] * m[10] - m[4] * m[2] * m[11] + m[4] * m[3] * m[10] +
+           m[8] * m[2] * m[7] - m[8] * m[3] * m[6];
+  inv[11] = -m[0] * m[5] * m[11] + m[0] * m[7] * m[9] + m[4] * m[1] * m[11] - m[4] * m[3] * m[9] -
+            m[8] * m[1] * m[7] + m[8] * m[3] * m[5];
+  inv[15] = m[0] * m[5] * m[10] - m[0] * m[6] * m[9] - m[4] * m[1] * m[10] + m[4] * m[2] * m[9] +
+            m[8] * m[1] * m[6] - m[8] * m[2] * m[5];
   double det = m[0] * inv[0] + m[1] * inv[4] + m[2] * inv[8] + m[3] * inv[12];
   double scale = 0.0;
   for (int i = 0; i < 16; i++) scale = fmax(scale, fabs(m[i]));
@@ -288,8 +288,7 @@ static int write_mesh_extras(writer *w, const hfc_mesh *m, cJSON *hx) {
   if (m->face_texcoords)
     HFC_FORWARD_IF_ERROR(add_raw(w, mx, "faceTexcoords", m->face_texcoords, nc, "u32"));
   if (m->n_obj_normals)
-    HFC_FORWARD_IF_ERROR(
-        add_raw(w, mx, "objNormals", m->obj_normals, 3 * m->n_obj_normals, "f32"));
+    HFC_FORWARD_IF_ERROR(add_raw(w, mx, "objNormals", m->obj_normals, 3 * m->n_obj_normals, "f32"));
   if (m->face_normals)
     HFC_FORWARD_IF_ERROR(add_raw(w, mx, "faceNormals", m->face_normals, nc, "u32"));
   if (m->n_groups) {
@@ -302,8 +301,8 @@ static int write_mesh_extras(writer *w, const hfc_mesh *m, cJSON *hx) {
   return HFC_OK;
 }
 
-static int write_skeleton(writer *w, const hfc_character *c, cJSON *doc, cJSON *nodes,
-                          cJSON *hx, int *skin_acc) {
+static int write_skeleton(writer *w, const hfc_character *c, cJSON *doc, cJSON *nodes, cJSON *hx,
+                          int *skin_acc) {
   const hfc_skeleton *s = &c->skeleton;
   size_t nj = s->n_joints;
   int rc = HFC_OK;
@@ -406,8 +405,8 @@ out:
 
 /* Morph targets for viewers: a sparse accessor over the exact CSR views where the shape's
  * vertex list strictly increases (glTF requires it), a dense one otherwise. */
-static int write_targets(writer *w, const hfc_character *c, cJSON *prim, cJSON *mesh,
-                         int view_vert, int view_delta) {
+static int write_targets(writer *w, const hfc_character *c, cJSON *prim, cJSON *mesh, int view_vert,
+                         int view_delta) {
   size_t nv = c->mesh->n_vertices;
   int rc = HFC_OK;
   float *dense = NULL;
@@ -620,10 +619,9 @@ static int build(writer *w, const hfc_character *c, cJSON **doc_out) {
   HFC_CHECK_GOTO(rc, write_skin_attrs(w, c, attrs), out);
   if (m->n_faces) {
     HFC_CHECK_GOTO(rc, hfc_mesh_triangulate(m, &tri), out);
-    HFC_CHECK_GOTO(rc,
-                   add_array(w, tri->face_vertices, hfc_mesh_n_corners(tri), CT_U32, 1, 0, 34963,
-                             0, &idx),
-                   out);
+    HFC_CHECK_GOTO(
+        rc, add_array(w, tri->face_vertices, hfc_mesh_n_corners(tri), CT_U32, 1, 0, 34963, 0, &idx),
+        out);
     HFC_CHECK_GOTO(rc, jint(prim, "indices", idx), out);
     HFC_CHECK_GOTO(rc, jint(prim, "mode", 4), out);
   } else {
@@ -788,7 +786,25 @@ typedef struct reader {
   size_t glb_bin_n;
   int ours; /* asset.extras.hifecap present */
   const cJSON *hx;
+  /* cJSON arrays are linked lists: index them once (borrowed items; arrays freed at the end). */
+  const cJSON **node_at, **acc_at, **view_at;
+  size_t total_bytes; /* all buffers together, bounds counts of accessors without data */
 } reader;
+
+/* The largest skin we accept: name checks are quadratic, and real rigs have < 1000 joints. */
+#define MAX_JOINTS 16384
+
+static int index_array(const cJSON *arr, const cJSON ***out) {
+  size_t n = arr && cJSON_IsArray(arr) ? (size_t)cJSON_GetArraySize(arr) : 0;
+  *out = hfc_malloc_array(n ? n : 1, sizeof **out);
+  if (!*out) return HFC_ENOMEM;
+  size_t i = 0;
+  const cJSON *v;
+  if (n) {
+    cJSON_ArrayForEach(v, arr) { (*out)[i++] = v; }
+  }
+  return HFC_OK;
+}
 
 static size_t jcount(const cJSON *arr) {
   return cJSON_IsArray(arr) ? (size_t)cJSON_GetArraySize(arr) : 0;
@@ -955,6 +971,7 @@ static int load_buffers(reader *r) {
                         "%s: buffer %zu has %zu bytes, less than its byteLength %zu", r->label, i,
                         g->n, len);
     g->n = len;
+    r->total_bytes += len;
     i++;
   }
   return HFC_OK;
@@ -965,7 +982,7 @@ static int view_bytes(const reader *r, size_t v, const uint8_t **p, size_t *n, s
   size_t nv = jcount(r->views);
   HFC_RETURN_ERROR_IF(v >= nv, HFC_ERANGE, "%s: bufferView %zu out of range (%zu)", r->label, v,
                       nv);
-  const cJSON *o = cJSON_GetArrayItem(r->views, (int)v);
+  const cJSON *o = r->view_at[v];
   size_t buf, off, len, st;
   HFC_FORWARD_IF_ERROR(jindex(r, o, "buffer", r->n_buffers, &buf, "bufferView", v));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "byteOffset", 0, &off, "bufferView", v));
@@ -1053,29 +1070,27 @@ static int range_ok(size_t off, size_t stride, size_t count, size_t elem, size_t
 
 /* Accessor a as doubles [count * want] (caller frees), converted from any component type,
  * sparse substitution applied, every value checked finite. want 0 accepts any type. */
-static int acc_read(const reader *r, size_t a, int want, double **out, size_t *count,
-                    int *ct_out) {
+static int acc_read(const reader *r, size_t a, int want, double **out, size_t *count, int *ct_out) {
   *out = NULL;
   size_t na = jcount(r->accessors);
-  HFC_RETURN_ERROR_IF(a >= na, HFC_ERANGE, "%s: accessor %zu out of range (%zu)", r->label, a,
-                      na);
-  const cJSON *o = cJSON_GetArrayItem(r->accessors, (int)a);
+  HFC_RETURN_ERROR_IF(a >= na, HFC_ERANGE, "%s: accessor %zu out of range (%zu)", r->label, a, na);
+  const cJSON *o = r->acc_at[a];
   size_t n, off, ctz;
   HFC_FORWARD_IF_ERROR(jsize(r, o, "count", 0, &n, "accessor", a));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "byteOffset", 0, &off, "accessor", a));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "componentType", 0, &ctz, "accessor", a));
   int ct = (int)ctz;
   size_t cs = ct_size(ct);
-  HFC_RETURN_ERROR_IF(cs == 0, HFC_EFORMAT, "%s: accessor %zu: bad componentType %zu", r->label,
-                      a, ctz);
+  HFC_RETURN_ERROR_IF(cs == 0, HFC_EFORMAT, "%s: accessor %zu: bad componentType %zu", r->label, a,
+                      ctz);
   const cJSON *t = cJSON_GetObjectItemCaseSensitive(o, "type");
   int nc = cJSON_IsString(t) ? ncomp_of(t->valuestring) : 0;
   HFC_RETURN_ERROR_IF(nc == 0, HFC_EFORMAT, "%s: accessor %zu: bad type", r->label, a);
   HFC_RETURN_ERROR_IF(want && nc != want, HFC_EFORMAT,
                       "%s: accessor %zu has %d components, expected %d", r->label, a, nc, want);
   int norm = cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(o, "normalized"));
-  HFC_RETURN_ERROR_IF(n > HFC_ALLOC_LIMIT / 8 / (size_t)nc, HFC_ERANGE,
-                      "%s: accessor %zu: count %zu too large", r->label, a, n);
+  HFC_RETURN_ERROR_IF(n > HFC_ALLOC_LIMIT / 8 / (size_t)nc || n > r->total_bytes + 1024, HFC_ERANGE,
+                      "%s: accessor %zu: count %zu exceeds the file's data", r->label, a, n);
   double *v = hfc_calloc_array(n * (size_t)nc, sizeof *v);
   if (!v) return HFC_ENOMEM;
   int rc = HFC_OK;
@@ -1171,9 +1186,8 @@ static int raw_read(const reader *r, const cJSON *parent, const char *key, size_
   HFC_FORWARD_IF_ERROR(jsize(r, o, "bufferView", SIZE_MAX, &v, "hifecap array", 0));
   HFC_FORWARD_IF_ERROR(jsize(r, o, "count", 0, &n, "hifecap array", 0));
   const cJSON *t = cJSON_GetObjectItemCaseSensitive(o, "componentType");
-  HFC_RETURN_ERROR_IF(!cJSON_IsString(t) || strcmp(t->valuestring, ct) || n != count,
-                      HFC_EFORMAT, "%s: hifecap extras: %s is not %zu %s values", r->label, key,
-                      count, ct);
+  HFC_RETURN_ERROR_IF(!cJSON_IsString(t) || strcmp(t->valuestring, ct) || n != count, HFC_EFORMAT,
+                      "%s: hifecap extras: %s is not %zu %s values", r->label, key, count, ct);
   const uint8_t *p;
   size_t vn;
   HFC_FORWARD_IF_ERROR(view_bytes(r, v, &p, &vn, NULL));
@@ -1192,12 +1206,14 @@ static int raw_read(const reader *r, const cJSON *parent, const char *key, size_
 typedef struct scene_graph {
   size_t n;
   int64_t *parent; /* [n], -1 for roots */
+  size_t *depth;   /* [n], 0 for roots */
   double *local;   /* [16 n] row-major */
   double *world;   /* [16 n] */
 } scene_graph;
 
 static void graph_free(scene_graph *g) {
   free(g->parent);
+  free(g->depth);
   free(g->local);
   free(g->world);
 }
@@ -1246,12 +1262,13 @@ static int build_graph(const reader *r, scene_graph *g) {
   g->n = jcount(r->nodes);
   size_t n = g->n;
   HFC_NEW_ARRAY(g->parent, n);
+  HFC_NEW_ARRAY(g->depth, n);
   HFC_NEW_ARRAY(g->local, 16 * n);
   HFC_NEW_ARRAY(g->world, 16 * n);
   uint8_t *state = hfc_calloc_array(n, 1);
   size_t *stack = hfc_malloc_array(n, sizeof *stack);
   int rc = HFC_OK;
-  if (!g->parent || !g->local || !g->world || !state || !stack)
+  if (!g->parent || !g->depth || !g->local || !g->world || !state || !stack)
     HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   for (size_t i = 0; i < n; i++) g->parent[i] = -1;
   size_t i = 0;
@@ -1266,11 +1283,11 @@ static int build_graph(const reader *r, scene_graph *g) {
                       r->label, i, n);
       size_t k = (size_t)d;
       if (k == i)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node graph has a cycle through node %zu",
-                      r->label, i);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node graph has a cycle through node %zu", r->label,
+                      i);
       if (g->parent[k] >= 0)
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node %zu has two parents (%lld and %zu)",
-                      r->label, k, (long long)g->parent[k], i);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: node %zu has two parents (%lld and %zu)", r->label,
+                      k, (long long)g->parent[k], i);
       g->parent[k] = (int64_t)i;
     }
     i++;
@@ -1290,10 +1307,13 @@ static int build_graph(const reader *r, scene_graph *g) {
     }
     while (top) {
       size_t q = stack[--top];
-      if (g->parent[q] < 0)
+      if (g->parent[q] < 0) {
         memcpy(g->world + 16 * q, g->local + 16 * q, 16 * sizeof(double));
-      else
+        g->depth[q] = 0;
+      } else {
         mat_mul(g->world + 16 * g->parent[q], g->local + 16 * q, g->world + 16 * q);
+        g->depth[q] = g->depth[g->parent[q]] + 1;
+      }
       state[q] = 2;
     }
   }
@@ -1371,7 +1391,7 @@ static int read_primitive(const reader *r, const cJSON *prim, size_t pi, prim_da
     double *d;
     int ct;
     HFC_FORWARD_IF_ERROR(acc_read(r, a, 0, &d, &n, &ct));
-    const cJSON *ao = cJSON_GetArrayItem(r->accessors, (int)a);
+    const cJSON *ao = r->acc_at[a];
     int nc = ncomp_of(cJSON_GetObjectItemCaseSensitive(ao, "type")->valuestring);
     if (n != p->nv || (nc != 3 && nc != 4)) {
       free(d);
@@ -1435,9 +1455,12 @@ static int read_primitive(const reader *r, const cJSON *prim, size_t pi, prim_da
     }
     for (size_t i = 0; i < p->ni; i++) {
       if (d[i] >= (double)p->nv || d[i] < 0) {
+        double bad = d[i];
         free(d);
-        return hfc_error_set(HFC_ERANGE, "%s: primitive %zu: index %.0f out of range (%zu "
-                             "vertices)", r->label, pi, d[i], p->nv);
+        return hfc_error_set(HFC_ERANGE,
+                             "%s: primitive %zu: index %.0f out of range (%zu "
+                             "vertices)",
+                             r->label, pi, bad, p->nv);
       }
       p->idx[i] = (uint32_t)d[i];
     }
@@ -1488,19 +1511,20 @@ static void set_name(char *dst, const char *src, size_t idx, const char *prefix)
 }
 
 static const char *node_name(const reader *r, size_t node) {
-  const cJSON *nm = cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(r->nodes, (int)node),
-                                                     "name");
+  const cJSON *nm = cJSON_GetObjectItemCaseSensitive(r->node_at[node], "name");
   return cJSON_IsString(nm) ? nm->valuestring : NULL;
 }
 
 /* Builds the skeleton from skin `skin` and the mesh node's world X. *jmap receives, for each skin
  * joint s, its index in our order (caller frees). */
-static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *skin,
-                         const double *X, hfc_character *c, int32_t **jmap_out) {
+static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *skin, const double *X,
+                         hfc_character *c, int32_t **jmap_out) {
   *jmap_out = NULL;
   const cJSON *joints = cJSON_GetObjectItemCaseSensitive(skin, "joints");
   size_t ns = jcount(joints);
   HFC_RETURN_ERROR_IF(ns == 0, HFC_EFORMAT, "%s: skin has no joints", r->label);
+  HFC_RETURN_ERROR_IF(ns >= MAX_JOINTS, HFC_ERANGE, "%s: skin has %zu joints (limit %d)", r->label,
+                      ns, MAX_JOINTS - 1);
   int rc = HFC_OK;
   size_t *sk_node = NULL, *order = NULL, *chain = NULL;
   int64_t *jparent = NULL, *is_joint = NULL;
@@ -1565,18 +1589,27 @@ static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *ski
   size_t total = ns;
   int64_t anc = -1;
   if (n_roots > 1) {
-    /* Nearest common ancestor of all roots, else a synthetic identity root. */
-    size_t first = 0;
-    while (jparent[first] >= 0) first++;
-    for (int64_t cand = g->parent[sk_node[first]]; cand >= 0 && anc < 0; cand = g->parent[cand]) {
-      int all = 1;
-      for (s = 0; s < ns && all; s++) {
-        if (jparent[s] >= 0) continue;
-        int64_t p = g->parent[sk_node[s]];
-        while (p >= 0 && p != cand) p = g->parent[p];
-        all = p == cand;
+    /* Nearest common ancestor of all roots (lowest common ancestor folded over the roots, each
+     * step climbing the deeper node), else a synthetic identity root. No root is an ancestor of
+     * another, so the result is a strict ancestor of each. */
+    int first = 1;
+    for (s = 0; s < ns; s++) {
+      if (jparent[s] >= 0) continue;
+      int64_t a = (int64_t)sk_node[s];
+      if (first) {
+        anc = g->parent[a];
+        first = 0;
+        continue;
       }
-      if (all) anc = cand;
+      int64_t b2 = anc;
+      while (a >= 0 && b2 >= 0 && a != b2) {
+        if (g->depth[a] >= g->depth[b2])
+          a = g->parent[a];
+        else
+          b2 = g->parent[b2];
+      }
+      anc = a >= 0 && a == b2 ? a : -1;
+      if (anc < 0) break;
     }
     if (anc >= 0)
       memcpy(B + 16 * ns, g->world + 16 * anc, 16 * sizeof(double));
@@ -1623,8 +1656,8 @@ static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *ski
     } else {
       double pinv[16];
       if (mat_invert(B + 16 * pe, pinv) < 0)
-        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: joint %s has a singular bind transform",
-                      r->label, sk->names[sk->parents[k]]);
+        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: joint %s has a singular bind transform", r->label,
+                      sk->names[sk->parents[k]]);
       mat_mul(pinv, B + 16 * e, L);
     }
     /* Rounding leaves ~1e-17 in the projective row; the contract wants it exact. */
@@ -1660,6 +1693,15 @@ out:
   return rc;
 }
 
+static int check_csr(const reader *r, const uint32_t *off, size_t n, const char *what) {
+  HFC_RETURN_ERROR_IF(off[0] != 0, HFC_EFORMAT, "%s: hifecap extras: %s offsets do not start at 0",
+                      r->label, what);
+  for (size_t k = 0; k < n; k++)
+    HFC_RETURN_ERROR_IF(off[k + 1] < off[k], HFC_EFORMAT,
+                        "%s: hifecap extras: %s offsets decrease at %zu", r->label, what, k);
+  return HFC_OK;
+}
+
 /* Our own files: DOFs, rest_local (exact node matrices) and the rest of the extras. */
 static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character *c) {
   const cJSON *hx = r->hx;
@@ -1676,7 +1718,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     const char *nm = node_name(r, node);
     HFC_RETURN_ERROR_IF(!nm || strcmp(nm, sk->names[j]), HFC_EFORMAT,
                         "%s: hifecap skin joints are not in skeleton order", r->label);
-    const cJSON *o = cJSON_GetArrayItem(r->nodes, (int)node);
+    const cJSON *o = r->node_at[node];
     double cm[16];
     HFC_FORWARD_IF_ERROR(jdoubles(r, o, "matrix", cm, 16, "node", node));
     for (int row = 0; row < 4; row++)
@@ -1748,8 +1790,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     HFC_FORWARD_IF_ERROR(raw_read(r, mx, "texcoords", n, "f32", (void **)&m->texcoords));
   }
   if (cJSON_GetObjectItemCaseSensitive(mx, "faceTexcoords"))
-    HFC_FORWARD_IF_ERROR(
-        raw_read(r, mx, "faceTexcoords", nc, "u32", (void **)&m->face_texcoords));
+    HFC_FORWARD_IF_ERROR(raw_read(r, mx, "faceTexcoords", nc, "u32", (void **)&m->face_texcoords));
   const cJSON *on = cJSON_GetObjectItemCaseSensitive(mx, "objNormals");
   if (on) {
     size_t n;
@@ -1790,13 +1831,14 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     HFC_FORWARD_IF_ERROR(raw_read(r, gx, "radius", nn, "f32", (void **)&c->graph_radius));
     HFC_FORWARD_IF_ERROR(
         raw_read(r, gx, "edgeOffsets", nn + 1, "u32", (void **)&c->graph_edge_offsets));
+    HFC_FORWARD_IF_ERROR(check_csr(r, c->graph_edge_offsets, nn, "graph edge"));
     size_t ne = c->graph_edge_offsets[nn];
     HFC_FORWARD_IF_ERROR(raw_read(r, gx, "edges", ne, "u32", (void **)&c->graph_edges));
     if (nvn) {
       HFC_FORWARD_IF_ERROR(
           raw_read(r, gx, "vertexNodes", nv * nvn, "i32", (void **)&c->vertex_nodes));
-      HFC_FORWARD_IF_ERROR(raw_read(r, gx, "vertexNodeWeights", nv * nvn, "f32",
-                                    (void **)&c->vertex_node_weights));
+      HFC_FORWARD_IF_ERROR(
+          raw_read(r, gx, "vertexNodeWeights", nv * nvn, "f32", (void **)&c->vertex_node_weights));
     }
   }
   /* Landmarks. */
@@ -1825,8 +1867,8 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
   const cJSON *bx = cJSON_GetObjectItemCaseSensitive(hx, "blendshapes");
   if (bx) {
     size_t nb = c->n_blendshapes;
-    HFC_RETURN_ERROR_IF(nb == 0, HFC_EFORMAT,
-                        "%s: hifecap blendshapes without morph targets", r->label);
+    HFC_RETURN_ERROR_IF(nb == 0, HFC_EFORMAT, "%s: hifecap blendshapes without morph targets",
+                        r->label);
     free(c->blend_offsets);
     free(c->blend_vertices);
     free(c->blend_deltas);
@@ -1834,6 +1876,9 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     c->blend_vertices = NULL;
     c->blend_deltas = NULL;
     HFC_FORWARD_IF_ERROR(raw_read(r, bx, "offsets", nb + 1, "u32", (void **)&c->blend_offsets));
+    /* hfc_character_validate walks each shape before it compares offsets, so the CSR must be
+     * monotone before the arrays sized by its last entry are trusted. */
+    HFC_FORWARD_IF_ERROR(check_csr(r, c->blend_offsets, nb, "blendshape"));
     size_t ne = c->blend_offsets[nb];
     HFC_FORWARD_IF_ERROR(raw_read(r, bx, "vertices", ne, "u32", (void **)&c->blend_vertices));
     HFC_FORWARD_IF_ERROR(raw_read(r, bx, "deltas", 3 * ne, "f32", (void **)&c->blend_deltas));
@@ -1852,8 +1897,8 @@ static int read_texture(const reader *r, const cJSON *prim, hfc_image **out) {
   const cJSON *imgs = cJSON_GetObjectItemCaseSensitive(r->doc, "images");
   if (!cJSON_GetObjectItemCaseSensitive(prim, "material")) return HFC_OK;
   HFC_FORWARD_IF_ERROR(jindex(r, prim, "material", jcount(mats), &mi, "primitive", 0));
-  const cJSON *pbr = cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(mats, (int)mi),
-                                                      "pbrMetallicRoughness");
+  const cJSON *pbr =
+      cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(mats, (int)mi), "pbrMetallicRoughness");
   const cJSON *bct = cJSON_GetObjectItemCaseSensitive(pbr, "baseColorTexture");
   if (!bct) return HFC_OK;
   HFC_FORWARD_IF_ERROR(jindex(r, bct, "index", jcount(texs), &ti, "material", mi));
@@ -1886,16 +1931,17 @@ static int read_character(reader *r, hfc_character *c) {
   prim_data *prims = NULL;
   size_t n_prims = 0;
   int32_t *jmap = NULL;
+  uint32_t *sizes = NULL, *tri_all = NULL;
   HFC_CHECK_GOTO(rc, build_graph(r, &g), out);
   int64_t mnode = -1;
   for (size_t i = 0; i < g.n && mnode < 0; i++) {
-    const cJSON *o = cJSON_GetArrayItem(r->nodes, (int)i);
+    const cJSON *o = r->node_at[i];
     if (cJSON_GetObjectItemCaseSensitive(o, "mesh") && cJSON_GetObjectItemCaseSensitive(o, "skin"))
       mnode = (int64_t)i;
   }
   if (mnode < 0)
     HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: no skin: hifecap needs a skinned mesh", r->label);
-  const cJSON *mn = cJSON_GetArrayItem(r->nodes, (int)mnode);
+  const cJSON *mn = r->node_at[mnode];
   size_t mi, si;
   HFC_CHECK_GOTO(rc, jindex(r, mn, "mesh", jcount(r->meshes), &mi, "node", (size_t)mnode), out);
   const cJSON *skins = cJSON_GetObjectItemCaseSensitive(r->doc, "skins");
@@ -1910,7 +1956,8 @@ static int read_character(reader *r, hfc_character *c) {
 
   const cJSON *plist = cJSON_GetObjectItemCaseSensitive(mesh, "primitives"), *pj;
   n_prims = jcount(plist);
-  if (n_prims == 0) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: mesh %zu has no primitives", r->label, mi);
+  if (n_prims == 0)
+    HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: mesh %zu has no primitives", r->label, mi);
   HFC_NEW_ZEROED(prims, n_prims);
   if (!prims) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   size_t pi = 0, nv = 0, ni = 0;
@@ -1921,6 +1968,11 @@ static int read_character(reader *r, hfc_character *c) {
     prim_data *p = &prims[pi];
     nv += p->nv;
     ni += p->ni;
+    /* Primitives may share accessors; bound the total so that a few kB of JSON repeating one
+     * big accessor cannot ask for unbounded memory. */
+    if (nv > (4 * r->total_bytes + 4096) / 12)
+      HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: primitives repeat more vertices than the file holds",
+                    r->label);
     has_n &= p->nrm != NULL;
     has_uv &= p->uv != NULL;
     has_col &= p->col != NULL;
@@ -1937,7 +1989,6 @@ static int read_character(reader *r, hfc_character *c) {
                    (has_col ? HFC_MESH_COLORS : 0);
   const cJSON *mx = r->ours ? cJSON_GetObjectItemCaseSensitive(r->hx, "mesh") : NULL;
   const cJSON *fs = cJSON_GetObjectItemCaseSensitive(mx, "faceSizes");
-  uint32_t *sizes = NULL;
   size_t n_faces = ni / 3;
   if (fs) {
     size_t nf;
@@ -1947,14 +1998,12 @@ static int read_character(reader *r, hfc_character *c) {
     uint64_t tris = 0;
     for (size_t f = 0; f < nf; f++) {
       if (sizes[f] < 3) {
-        free(sizes);
-        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap extras: face %zu has %u corners",
-                      r->label, f, sizes[f]);
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap extras: face %zu has %u corners", r->label,
+                      f, sizes[f]);
       }
       tris += sizes[f] - 2;
     }
     if (tris * 3 != ni) {
-      free(sizes);
       HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: hifecap faceSizes do not match the triangles",
                     r->label);
     }
@@ -1962,10 +2011,7 @@ static int read_character(reader *r, hfc_character *c) {
   }
   size_t n_corners = fs ? ni - 2 * (ni / 3 - n_faces) : ni; /* k corners per k - 2 triangles */
   rc = hfc_mesh_create(nv, n_faces, n_corners, attrs, &c->mesh);
-  if (rc < 0) {
-    free(sizes);
-    goto out;
-  }
+  if (rc < 0) goto out;
   hfc_mesh *m = c->mesh;
   size_t K = 4 * (size_t)n_sets;
   c->n_influences = K;
@@ -1973,15 +2019,11 @@ static int read_character(reader *r, hfc_character *c) {
   HFC_NEW_ARRAY(c->skin_weights, nv * K);
   if (has_rig) HFC_NEW_ARRAY(c->rigidity, nv);
   if (!c->skin_joints || !c->skin_weights || (has_rig && !c->rigidity)) {
-    free(sizes);
     HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   }
   size_t v0 = 0, t0 = 0, corner = 0, face = 0;
-  uint32_t *tri_all = hfc_malloc_array(ni ? ni : 1, sizeof(uint32_t));
-  if (!tri_all) {
-    free(sizes);
-    HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
-  }
+  tri_all = hfc_malloc_array(ni ? ni : 1, sizeof(uint32_t));
+  if (!tri_all) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
   for (pi = 0; pi < n_prims; pi++) {
     prim_data *p = &prims[pi];
     memcpy(m->positions + 3 * v0, p->pos, 3 * p->nv * sizeof(float));
@@ -2003,15 +2045,11 @@ static int read_character(reader *r, hfc_character *c) {
         uint32_t jj = p->joints[k / 4][4 * i + k % 4];
         float w = p->weights[k / 4][4 * i + k % 4];
         if (w < 0) {
-          free(sizes);
-          free(tri_all);
-          HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: vertex %zu has a negative skin weight",
-                        r->label, v0 + i);
+          HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: vertex %zu has a negative skin weight", r->label,
+                        v0 + i);
         }
         if (w == 0) continue;
         if (jj >= nsj) {
-          free(sizes);
-          free(tri_all);
           HFC_FAIL_GOTO(rc, out, HFC_ERANGE,
                         "%s: vertex %zu has joint index %u out of range (%zu joints)", r->label,
                         v0 + i, jj, nsj);
@@ -2037,8 +2075,6 @@ static int read_character(reader *r, hfc_character *c) {
     for (uint32_t q = 0; q + 2 < k; q++, t++) m->face_vertices[corner++] = tri_all[3 * t + 2];
   }
   m->face_offsets[n_faces] = (uint32_t)corner;
-  free(sizes);
-  free(tri_all);
   /* Into the world frame of the mesh node (hfc_gltf.h). */
   if (!mat_is_identity(X)) {
     double Ninv[16], N[9];
@@ -2080,9 +2116,8 @@ static int read_character(reader *r, hfc_character *c) {
     if (!c->blend_names || !c->blend_offsets || !c->blend_vertices || !c->blend_deltas)
       HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "%s: out of memory", r->label);
     c->n_blendshapes = nb;
-    const cJSON *tn =
-        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mesh, "extras"),
-                                         "targetNames");
+    const cJSON *tn = cJSON_GetObjectItemCaseSensitive(
+        cJSON_GetObjectItemCaseSensitive(mesh, "extras"), "targetNames");
     size_t e = 0;
     for (size_t b = 0; b < nb; b++) {
       const cJSON *nm = cJSON_GetArrayItem(tn, (int)b);
@@ -2122,6 +2157,8 @@ out:
   for (pi = 0; prims && pi < n_prims; pi++) prim_free(&prims[pi]);
   free(prims);
   free(jmap);
+  free(sizes);
+  free(tri_all);
   return rc;
 }
 
@@ -2144,22 +2181,22 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
     uint32_t ver = get_u32(b + 4), len = get_u32(b + 8);
     HFC_RETURN_ERROR_IF(ver != 2, HFC_EUNSUPPORTED,
                         "%s: unsupported glTF binary version %u (only 2)", label, ver);
-    HFC_RETURN_ERROR_IF(len > n, HFC_EFORMAT, "%s: truncated GLB (header says %u bytes, file has %zu)",
-                        label, len, n);
+    HFC_RETURN_ERROR_IF(len > n, HFC_EFORMAT,
+                        "%s: truncated GLB (header says %u bytes, file has %zu)", label, len, n);
     HFC_RETURN_ERROR_IF(len < 20, HFC_EFORMAT, "%s: GLB length %u is too small", label, len);
     size_t off = 12;
     json = NULL;
     json_n = 0;
     for (int ci = 0; off < len; ci++) {
-      HFC_RETURN_ERROR_IF(len - off < 8, HFC_EFORMAT, "%s: GLB chunk %d header is truncated",
-                          label, ci);
+      HFC_RETURN_ERROR_IF(len - off < 8, HFC_EFORMAT, "%s: GLB chunk %d header is truncated", label,
+                          ci);
       uint32_t cl = get_u32(b + off), ct = get_u32(b + off + 4);
       HFC_RETURN_ERROR_IF(cl > len - off - 8, HFC_EFORMAT,
                           "%s: GLB chunk %d (%u bytes) runs past the end of the file", label, ci,
                           cl);
       if (ci == 0) {
-        HFC_RETURN_ERROR_IF(ct != CHUNK_JSON, HFC_EFORMAT,
-                            "%s: first GLB chunk is not JSON", label);
+        HFC_RETURN_ERROR_IF(ct != CHUNK_JSON, HFC_EFORMAT, "%s: first GLB chunk is not JSON",
+                            label);
         json = (const char *)b + off + 8;
         json_n = cl;
       } else if (ct == CHUNK_BIN && !r.glb_bin) {
@@ -2178,8 +2215,10 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
     json_n = n;
   }
   r.doc = cJSON_ParseWithLength(json, json_n);
-  HFC_RETURN_ERROR_IF(!r.doc || !cJSON_IsObject(r.doc), HFC_EFORMAT, "%s: invalid glTF JSON",
-                      label);
+  if (!cJSON_IsObject(r.doc)) {
+    cJSON_Delete(r.doc);
+    return hfc_error_set(HFC_EFORMAT, "%s: invalid glTF JSON", label);
+  }
   int rc = HFC_OK;
   hfc_character *c = NULL;
   const cJSON *asset = cJSON_GetObjectItemCaseSensitive(r.doc, "asset");
@@ -2193,14 +2232,18 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
     size_t hv;
     HFC_CHECK_GOTO(rc, jsize(&r, r.hx, "version", 0, &hv, "hifecap extras", 0), out);
     if (hv < 1 || hv > HFC_GLTF_FORMAT_VERSION)
-      HFC_FAIL_GOTO(rc, out, HFC_EUNSUPPORTED, "%s: hifecap format version %zu (this build reads 1..%d)",
-                    label, hv, HFC_GLTF_FORMAT_VERSION);
+      HFC_FAIL_GOTO(rc, out, HFC_EUNSUPPORTED,
+                    "%s: hifecap format version %zu (this build reads 1..%d)", label, hv,
+                    HFC_GLTF_FORMAT_VERSION);
     r.ours = 1;
   }
   r.nodes = cJSON_GetObjectItemCaseSensitive(r.doc, "nodes");
   r.accessors = cJSON_GetObjectItemCaseSensitive(r.doc, "accessors");
   r.views = cJSON_GetObjectItemCaseSensitive(r.doc, "bufferViews");
   r.meshes = cJSON_GetObjectItemCaseSensitive(r.doc, "meshes");
+  HFC_CHECK_GOTO(rc, index_array(r.nodes, &r.node_at), out);
+  HFC_CHECK_GOTO(rc, index_array(r.accessors, &r.acc_at), out);
+  HFC_CHECK_GOTO(rc, index_array(r.views, &r.view_at), out);
   HFC_CHECK_GOTO(rc, load_buffers(&r), out);
   HFC_CHECK_GOTO(rc, hfc_character_create(&c), out);
   HFC_CHECK_GOTO(rc, read_character(&r, c), out);
@@ -2211,6 +2254,9 @@ out:
   hfc_character_free(c);
   for (size_t i = 0; i < r.n_buffers; i++) free(r.buffers[i].owned);
   free(r.buffers);
+  free(r.node_at);
+  free(r.acc_at);
+  free(r.view_at);
   cJSON_Delete(r.doc);
   return rc;
 }

@@ -51,8 +51,7 @@ void hfc_nn_net_init_default(hfc_nn_net *net, uint64_t seed);
 
 /* Forward pass. x: {n, sample_shape...}, borrowed until the next forward (backward reads it).
  * *y is borrowed, valid until the next forward. train selects batch statistics in bn. */
-int hfc_nn_net_forward(hfc_nn_net *net, const hfc_nn_tensor *x, int train,
-                       const hfc_nn_tensor **y);
+int hfc_nn_net_forward(hfc_nn_net *net, const hfc_nn_tensor *x, int train, const hfc_nn_tensor **y);
 /* Backward pass from dy = dL/dy (the output's shape, numel floats): adds every parameter's
  * gradient into its grad. Needs a forward with the same input first. */
 int hfc_nn_net_backward(hfc_nn_net *net, const float *dy);
@@ -69,6 +68,8 @@ hfc_nn_param *hfc_nn_net_param(hfc_nn_net *net, int i);
 hfc_nn_param *hfc_nn_net_find_param(hfc_nn_net *net, const char *name); /* NULL if absent */
 /* The value called name after a forward (borrowed; NULL when unknown or not computed). */
 const hfc_nn_tensor *hfc_nn_net_value(const hfc_nn_net *net, const char *name);
+/* The output's shape at batch 1 (data NULL; borrowed), known right after building. */
+const hfc_nn_tensor *hfc_nn_net_output_shape(const hfc_nn_net *net);
 /* Number of layers, and the activation arena (for memory figures and tests). */
 int hfc_nn_net_n_layers(const hfc_nn_net *net);
 const hfc_nn_arena *hfc_nn_net_arena(const hfc_nn_net *net);
