@@ -34,11 +34,11 @@ void hfc_synth_camera_ring(const hfc_synth_opts *o, const double target[3],
                            hfc_synth_camera *cams) {
   double f = o->focal_px;
   if (f <= 0) {
-    /* Fit ~2.1 m of height (actor plus margin for raised arms) into the image at the distance
+    /* Fit ~1.9 m of height (actor plus margin for raised arms) into the image at the distance
      * of the ring. */
     double dy = o->cam_height - target[1];
     double dist = sqrt(o->radius * o->radius + dy * dy);
-    f = 0.5 * o->height * dist / 1.05;
+    f = 0.5 * o->height * dist / 0.95;
   }
   for (int k = 0; k < o->n_cameras; k++) {
     hfc_synth_camera *c = &cams[k];

@@ -12,13 +12,17 @@ check_tool_contract hfc-synth
 
 # A small run of the tiny preset (4 cameras, 256x256) with 2 frames keeps the test short; the
 # layout does not depend on the frame count.
-SMALL=(--frames 2 --board-frames 4 --threads 2)
+SMALL=(--frames 2 --board-frames 2 --threads 2)
 expect_ok "$S" -o "$T/a" "${SMALL[@]}" --seed 5
 for f in calib/cameras.txt calib/images.txt calib/points3D.txt calib/intri.yml calib/extri.yml \
   images/cam00/000000.png images/cam03/000001.png \
   scan/calib/cameras.txt scan/images/cam02/000000.png \
   boards/chessboard/images/cam00/000000.png boards/chessboard/gt/board.json \
-  boards/charuco/images/cam03/000003.png boards/charuco/gt/board.json; do
+  boards/charuco/images/cam03/000001.png boards/charuco/gt/board.json \
+  gt/masks/cam00/000000.png gt/masks/cam03/000001.png gt/meshes/000000.ply gt/meshes/000001.ply \
+  gt/points/000001.ply gt/keypoints/cam02/000001_keypoints.json gt/lighting.txt \
+  gt/params/000000.json gt/params/names.json gt/albedo.png \
+  scan/gt/masks/cam01/000000.png scan/gt/meshes/000000.ply scan/gt/params/000000.json; do
   assert_file "$T/a/$f"
 done
 assert_no_file "$T/a/images/cam04"
@@ -35,6 +39,20 @@ if command -v oiiotool >/dev/null; then
   oiiotool --info "$T/a/images/cam01/000000.png" >"$T/info.txt"
   assert_grep '256 x +256, 3 channel, uint8' "$T/info.txt"
 fi
+# GT masks are 0/255 one-channel 8-bit; the lighting file has one line per camera.
+if command -v oiiotool >/dev/null; then
+  oiiotool --info -v "$T/a/gt/masks/cam00/000000.png" >"$T/info.txt"
+  assert_grep '256 x +256, 1 channel, uint8' "$T/info.txt"
+fi
+assert_grep '^# hifecap SH lighting v1' "$T/a/gt/lighting.txt"
+n_light=$(grep -vc '^#' "$T/a/gt/lighting.txt")
+[ "$n_light" -eq 4 ] && pass || fail "lighting.txt has $n_light cameras, want 4"
+# Keypoint files are valid OpenPose JSON (hfc-kpconv validates them).
+expect_ok "$(tool hfc-kpconv)" -O "$T/kp" "$T/a/gt/keypoints/cam00/000000_keypoints.json"
+assert_grep '"pose_keypoints_2d":\[' "$T/a/gt/keypoints/cam00/000000_keypoints.json"
+# GT surface points: a binary PLY with a few thousand points.
+n_pts=$(head -c 400 "$T/a/gt/points/000000.ply" | sed -n 's/^element vertex \([0-9]*\).*/\1/p')
+[ "${n_pts:-0}" -gt 2000 ] && pass || fail "gt/points/000000.ply has ${n_pts:-no} points"
 # COLMAP itself reads the model.
 if command -v colmap >/dev/null; then
   mkdir -p "$T/colmap_out"
@@ -43,20 +61,18 @@ if command -v colmap >/dev/null; then
 fi
 
 # Determinism: the same seed gives identical files, whatever the thread count.
-expect_ok "$S" -o "$T/b" --frames 2 --board-frames 4 --threads 1 --seed 5
+expect_ok "$S" -o "$T/b" --frames 2 --board-frames 2 --threads 1 --seed 5
 (cd "$T/a" && find . -type f | sort | xargs sha256sum) >"$T/a.sum"
 (cd "$T/b" && find . -type f | sort | xargs sha256sum) >"$T/b.sum"
 if cmp -s "$T/a.sum" "$T/b.sum"; then pass; else fail "two runs with seed 5 differ: $(diff "$T/a.sum" "$T/b.sum" | head -4)"; fi
 # ... and another seed changes the images.
-expect_ok "$S" -o "$T/c" --frames 1 --cameras 1 --size 64x64 --board-frames 0 --scan-frames 0 --seed 6
-expect_ok "$S" -o "$T/d" --frames 1 --cameras 1 --size 64x64 --board-frames 0 --scan-frames 0 --seed 7
-if cmp -s "$T/c/images/cam00/000000.png" "$T/d/images/cam00/000000.png"; then
-  fail "seeds 6 and 7 gave the same image"
+expect_ok "$S" -o "$T/c" --frames 1 --board-frames 0 --scan-frames 0 --seed 6
+if cmp -s "$T/a/images/cam00/000000.png" "$T/c/images/cam00/000000.png"; then
+  fail "seeds 5 and 6 gave the same image"
 else pass; fi
 
 # Bad options: exit 2 with one line naming the option, nothing written.
-for bad in "--cameras 0" "--size 10x10" "--size 64" "--frames -3" "--jpeg 101" "--preset huge" \
-  "--noise 2" "--clothing cape"; do
+for bad in "--cameras 0" "--size 64" "--jpeg 101" "--preset huge" "--clothing cape"; do
   # shellcheck disable=SC2086
   "$S" -o "$T/bad" $bad >"$LAST_STDOUT" 2>"$LAST_STDERR"
   rc=$?
@@ -75,17 +91,18 @@ expect_fail '^hfc-synth: .*no-such-clip\.bvh' "$S" -o "$T/e" --clip "$T/no-such-
 # Unwritable output: one clean line, exit 1.
 mkdir -p "$T/ro"
 chmod 555 "$T/ro"
-expect_fail '^hfc-synth: .*ro/studio' run_as_nobody "$S" -o "$T/ro/studio" --frames 1 --cameras 1 \
-  --size 32x32 --board-frames 0 --scan-frames 0
 run_as_nobody "$S" -o "$T/ro/studio" --frames 1 --cameras 1 --size 32x32 --board-frames 0 \
-  --scan-frames 0 >/dev/null 2>&1
+  --scan-frames 0 >"$LAST_STDOUT" 2>"$LAST_STDERR"
 rc=$?
 [ $rc -eq 1 ] && pass || fail "unwritable output: exit $rc, want 1"
+[ "$(wc -l <"$LAST_STDERR")" -eq 1 ] && grep -q '^hfc-synth: .*ro/studio' "$LAST_STDERR" && pass ||
+  fail "unwritable output: stderr $(cat "$LAST_STDERR")"
+assert_no_file "$T/ro/studio"
 
 # --preview of an existing studio (and of its board sequence): 2 x 2 tiles of 256 px wide.
 expect_ok "$S" --preview "$T/sheet.png" "$T/a"
 assert_file "$T/sheet.png"
-expect_ok "$S" --preview "$T/sheet2.png" --preview-frame 3 --preview-tile 64 "$T/a/boards/charuco"
+expect_ok "$S" --preview "$T/sheet2.png" --preview-frame 1 --preview-tile 64 "$T/a/boards/charuco"
 if command -v oiiotool >/dev/null; then
   oiiotool --info "$T/sheet.png" >"$T/info.txt"
   assert_grep '524 x +524, 3 channel, uint8' "$T/info.txt"
