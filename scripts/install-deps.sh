@@ -14,7 +14,7 @@ pkg-config           | finding libraries at configure time
 git                  | cloning; the tests read the checkout's version
 colmap               | structure-from-motion and model_converter (calibration, compatibility tests)
 libopencv-dev        | image processing: distance transforms, morphology, YAML FileStorage, calibration
-libopencv-contrib-dev| ChArUco boards (aruco) for calibration
+libopencv-contrib-dev| ChArUco boards (aruco): the synthetic studio's board texture, calibration
 libopenimageio-dev   | reading and writing PNG, JPEG, TIFF and EXR
 libpng-dev           | silent, whole-file-checked PNG decoding (OpenImageIO's reader prints to stderr)
 openimageio-tools    | oiiotool: the benchmark baseline and CLI test inspection
@@ -22,19 +22,20 @@ libceres-dev         | bundle adjustment, lighting and template fits (planned st
 libpcl-dev           | point-cloud filtering and Poisson surface reconstruction (planned stages)
 libflann-dev         | kd-trees through FLANN's C API (Chamfer distances, planned)
 libeigen3-dev        | linear algebra inside the C++ shims
-libopenblas-dev      | BLAS GEMM for the networks (planned)
-libdnnl-dev          | oneDNN fast convolutions for the networks (planned)
+libopenblas-dev      | CBLAS sgemm for the networks (found with pkg-config openblas)
+libdnnl-dev          | oneDNN fast convolutions for the networks (optional; else im2col + BLAS)
 libsuitesparse-dev   | CHOLMOD sparse Cholesky for automatic skinning weights (planned)
-libassimp-dev        | glTF/FBX loading of rigged assets (planned)
-libcjson-dev         | JSON: OpenPose keypoints, safetensors headers
+libassimp-dev        | FBX loading of rigged assets (planned; glTF is read by our own code)
+libcjson-dev         | JSON: OpenPose keypoints, safetensors headers, glTF, MakeHuman rigs
 libcmocka-dev        | unit-test framework
 clang                | libFuzzer builds of the parsers
 libfuzzer-14-dev     | libFuzzer runtime
 libclang-rt-14-dev   | sanitizer runtimes for clang
 jq                   | JSON checks in the CLI tests
+python3              | the safetensors layout test (standard library only; skipped without)
 locales              | localedef, for the test that text formats ignore a comma-decimal locale
-libopenmpi-dev       | data-parallel training over MPI (planned)
-openmpi-bin          | mpirun for the MPI tests (planned)
+libopenmpi-dev       | data-parallel training over MPI (optional; else a stub)
+openmpi-bin          | mpirun for the MPI test (skipped without it)
 slurm-wlm            | the Slurm launcher test on a one-node cluster (planned)
 munge                | authentication that Slurm needs (planned)
 "
