@@ -1,10 +1,15 @@
 /* hfc-lightfit: fit each studio camera's 27 SH lighting coefficients (METHOD.md section 5,
  * stage 3) from posed, coloured meshes and the recorded images. */
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "character/hfc_character.h"
+#include "character/hfc_character_eval.h"
+#include "character/hfc_gltf.h"
+#include "character/hfc_params_io.h"
 #include "core/hfc_alloc.h"
 #include "core/hfc_cli.h"
 #include "core/hfc_error.h"
@@ -23,9 +28,11 @@
 
 static struct cmdline {
   const char *studio, *masks, *meshes, *frames, *output;
-  int samples, seed, edge, iterations;
+  int samples, seed, edge, iterations, ssaa;
   double huber;
-} cmd = {NULL, "masks", "gt/meshes/%06d.ply", NULL, NULL, 2000, 1, 2, 10, 1.345};
+  const char *albedo, *character, *params, *compare;
+} cmd = {NULL, "masks", "gt/meshes/%06d.ply", NULL, NULL, 2000, 1, 2, 10, 1, 1.345, NULL, NULL,
+         "gt/params/%06d.json", NULL};
 
 static const hfc_opt OPTS[] = {
     {"studio", 0, HFC_OPT_STRING, &cmd.studio, "DIR",
@@ -40,6 +47,23 @@ static const hfc_opt OPTS[] = {
      "posed mesh per frame, one integer field, relative to DIR unless absolute; per-vertex "
      "colour = albedo (default gt/meshes/%06d.ply)",
      NULL, 0, 0},
+    {"albedo", 0, HFC_OPT_STRING, &cmd.albedo, "IMAGE",
+     "albedo texture (relative to DIR unless absolute), sampled with the meshes' texture "
+     "coordinates, instead of vertex colours (synthetic studios: gt/albedo.png)",
+     NULL, 0, 0},
+    {"character", 0, HFC_OPT_STRING, &cmd.character, "FILE",
+     "pose this character (.glb, relative to DIR unless absolute) with --params per frame "
+     "instead of reading --meshes; its texture is the albedo unless --albedo is given",
+     NULL, 0, 0},
+    {"params", 0, HFC_OPT_STRING, &cmd.params, "PATTERN",
+     "per-frame character parameters (JSON: theta, alpha, t, beta) for --character "
+     "(default gt/params/%06d.json)",
+     NULL, 0, 0},
+    {"compare", 0, HFC_OPT_STRING, &cmd.compare, "LIGHTING",
+     "also report, per camera, the coefficients' relative L2 error against this lighting file "
+     "and the RMS residual ratio fitted / given on the same pixels (synthetic studios: "
+     "gt/lighting.txt)",
+     NULL, 0, 0},
     {"frames", 0, HFC_OPT_STRING, &cmd.frames, "LIST",
      "frames to use: comma-separated numbers and inclusive ranges, e.g. 0-9,20,30-39; required",
      NULL, 0, 0},
@@ -48,6 +72,10 @@ static const hfc_opt OPTS[] = {
     {"edge", 0, HFC_OPT_INT, &cmd.edge, "PX",
      "distance in pixels kept from the mask's and the render's silhouettes (default 2)", NULL, 0,
      100},
+    {"ssaa", 0, HFC_OPT_INT, &cmd.ssaa, "N",
+     "model each pixel as the mean of N x N subsamples, as an anti-aliased render or a "
+     "camera's pixel area integrates (default 1; hfc-synth renders with 3)",
+     NULL, 1, 16},
     {"iterations", 0, HFC_OPT_INT, &cmd.iterations, "N", "Huber IRLS iterations (default 10)",
      NULL, 0, 1000},
     {"huber", 0, HFC_OPT_DOUBLE, &cmd.huber, "K",
@@ -68,9 +96,13 @@ static const hfc_tool TOOL = {
     "pixels from either silhouette) and fits colour = albedo * shade(world normal) per channel\n"
     "by Huber-weighted least squares: 9 coefficients per channel, 27 per camera. Cameras must\n"
     "be undistorted (PINHOLE or zero distortion). The output has one line per COLMAP\n"
-    "camera_id; each calib image (one per studio camera) must have its own camera_id.",
-    "hfc-lightfit --studio studio --masks gt/masks --meshes gt/meshes/%06d.ply --frames 0-9 "
-    "-o studio/lighting.txt",
+    "camera_id; images named camXX/... that share a camera_id are one studio camera (the first\n"
+    "image's pose is used). The albedo comes from the meshes' vertex colours, from --albedo\n"
+    "with their texture coordinates, or, with --character, from the character's texture.",
+    "hfc-lightfit --studio studio --masks gt/masks --meshes gt/meshes/%06d.ply "
+    "--albedo gt/albedo.png --frames 0-9 -o lighting.txt\n"
+    "  hfc-lightfit --studio studio --masks gt/masks --character gt/character.glb "
+    "--params gt/params/%06d.json --frames 0-9 -o lighting.txt",
     OPTS,
     0,
     0};
@@ -133,6 +165,16 @@ static void cam_folder(const char *name, char *buf, size_t cap) {
   buf[i] = '\0';
 }
 
+/* rel inside the studio folder, or rel itself when absolute. */
+static int studio_path(char *buf, size_t cap, const char *rel) {
+  if (rel[0] == '/') {
+    HFC_RETURN_ERROR_IF(strlen(rel) >= cap, HFC_EINVAL, "%s: path too long", rel);
+    memcpy(buf, rel, strlen(rel) + 1);
+    return 0;
+  }
+  return hfc_path_join(buf, cap, cmd.studio, rel);
+}
+
 typedef struct view {
   uint32_t camera_id;
   char folder[256];
@@ -141,14 +183,37 @@ typedef struct view {
   hfc_lightfit *fit;
 } view;
 
-/* Reads a frame's mesh as a triangle mesh with normals and colours. */
-static int load_mesh(const char *path, hfc_mesh **out, float **normals) {
+/* Texture coordinates per triangle corner of a triangle mesh from its corner stream, or NULL
+ * (caller frees) when it has per-vertex uvs instead. */
+static int corner_uvs(const hfc_mesh *m, const char *label, float **out) {
+  *out = NULL;
+  if (m->uvs) return 0;
+  if (!m->face_texcoords) return hfc_error_set(HFC_EINVAL, "%s: mesh has no texture coordinates (needed with a texture albedo)", label);
+  float *uv = hfc_malloc_array(m->n_faces, 6 * sizeof(float));
+  if (!uv) return HFC_ENOMEM;
+  for (size_t c = 0; c < 3 * m->n_faces; c++) {
+    uint32_t k = m->face_texcoords[c];
+    if (k == HFC_MESH_NONE) {
+      free(uv);
+      return hfc_error_set(HFC_EINVAL, "%s: face %zu corner without a texture coordinate", label, c / 3);
+    }
+    uv[2 * c] = m->texcoords[2 * (size_t)k];
+    uv[2 * c + 1] = m->texcoords[2 * (size_t)k + 1];
+  }
+  *out = uv;
+  return 0;
+}
+
+/* Reads a frame's mesh as a triangle mesh with normals and colours (or texture coordinates when
+ * the albedo is a texture). */
+static int load_mesh(const char *path, int textured, hfc_mesh **out, float **normals) {
   *out = NULL;
   *normals = NULL;
   hfc_mesh *m = NULL, *t = NULL;
   int rc;
   HFC_CHECK_GOTO(rc, hfc_mesh_read(path, &m), fail);
-  if (!m->colors) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: mesh has no vertex colours (albedo)", path);
+  if (!textured && !m->colors)
+    HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: mesh has no vertex colours (albedo; or give --albedo)", path);
   if (m->n_faces == 0) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: mesh has no faces", path);
   int all_tri = 1;
   for (size_t f = 0; f < m->n_faces; f++) all_tri = all_tri && hfc_mesh_face_size(m, f) == 3;
@@ -201,10 +266,21 @@ int main(int argc, char **argv) {
   view *views = NULL;
   size_t n_views = 0;
   hfc_raster *r = NULL;
-  hfc_mesh *mesh = NULL;
-  float *normals = NULL;
+  if (cmd.character && hfc_path_template_fields(cmd.params) != 1) {
+    if (hfc_error_code() == HFC_OK)
+      hfc_error_set(HFC_EINVAL, "--params '%s': needs exactly one integer field (%%06d)",
+                    cmd.params);
+    free(frames);
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
+  hfc_mesh *mesh = NULL, *ch_tri = NULL;
+  float *normals = NULL, *cuv = NULL;
+  double *normals_d = NULL;
+  hfc_image *texture = NULL;
+  hfc_character *ch = NULL;
+  hfc_character_eval *ev = NULL;
   hfc_image *img = NULL, *mask = NULL;
-  hfc_sh_lighting *light = NULL;
+  hfc_sh_lighting *light = NULL, *truth = NULL;
   char path[4096], mpath[4096], tmp[4096];
   HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, cmd.studio, "calib"), out);
   HFC_CHECK_GOTO(rc, hfc_colmap_read(path, &model), out);
@@ -214,11 +290,19 @@ int main(int argc, char **argv) {
   for (size_t i = 0; i < model->n_images; i++) {
     const hfc_colmap_image *im = &model->images[i];
     view *v = &views[n_views];
-    for (size_t j = 0; j < n_views; j++)
-      if (views[j].camera_id == im->camera_id)
-        HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
-                      "%s: images %s and %s share camera_id %u (one camera per image expected)",
-                      path, views[j].folder, im->name, im->camera_id);
+    char folder[256];
+    cam_folder(im->name, folder, sizeof folder);
+    int seen = 0;
+    for (size_t j = 0; j < n_views && !seen; j++)
+      if (views[j].camera_id == im->camera_id) {
+        /* One studio camera, many frames: every image of a camera_id lives in its folder. */
+        if (strcmp(views[j].folder, folder) != 0)
+          HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
+                        "%s: images %s and %s share camera_id %u but not a camera folder", path,
+                        views[j].folder, im->name, im->camera_id);
+        seen = 1;
+      }
+    if (seen) continue;
     long ci = hfc_colmap_find_camera(model, im->camera_id);
     const hfc_camera *cam = &model->cameras[ci].cam;
     hfc_intrinsics K;
@@ -238,22 +322,58 @@ int main(int argc, char **argv) {
     n_views++;
   }
   hfc_render_albedo alb = {NULL, NULL, NULL, HFC_TEX_CLAMP};
+  if (cmd.albedo) {
+    HFC_CHECK_GOTO(rc, studio_path(path, sizeof path, cmd.albedo), out);
+    HFC_CHECK_GOTO(rc, hfc_image_read(path, &texture), out);
+    alb.texture = texture;
+  }
+  if (cmd.character) {
+    HFC_CHECK_GOTO(rc, studio_path(path, sizeof path, cmd.character), out);
+    HFC_CHECK_GOTO(rc, hfc_gltf_read(path, &ch), out);
+    /* Fan triangulation keeps the vertex order, so the evaluator's vertices index it. */
+    HFC_CHECK_GOTO(rc, hfc_mesh_triangulate(ch->mesh, &ch_tri), out);
+    HFC_CHECK_GOTO(rc, hfc_character_eval_create(ch, NULL, &ev), out);
+    if (!alb.texture) {
+      if (!ch->texture)
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: character has no texture; give --albedo", path);
+      alb.texture = ch->texture;
+    }
+    HFC_CHECK_GOTO(rc, corner_uvs(ch_tri, path, &cuv), out);
+    HFC_NEW_ARRAY(normals, 3 * ch->mesh->n_vertices);
+    HFC_NEW_ARRAY(normals_d, 3 * ch->mesh->n_vertices);
+    if (!normals || !normals_d) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
+  }
   for (size_t fi = 0; fi < n_frames; fi++) {
     int64_t fr = frames[fi];
-    HFC_CHECK_GOTO(rc, hfc_path_format(tmp, sizeof tmp, cmd.meshes, &fr, 1), out);
-    if (tmp[0] == '/') {
-      snprintf(path, sizeof path, "%s", tmp);
+    hfc_raster_mesh rm;
+    HFC_CHECK_GOTO(rc, hfc_path_format(tmp, sizeof tmp, cmd.character ? cmd.params : cmd.meshes,
+                                       &fr, 1),
+                   out);
+    HFC_CHECK_GOTO(rc, studio_path(path, sizeof path, tmp), out);
+    if (cmd.character) {
+      hfc_params_frame pf;
+      HFC_CHECK_GOTO(rc, hfc_params_read(path, ch->skeleton.n_dofs, ch->n_blendshapes, &pf), out);
+      hfc_character_params cp = hfc_params_frame_view(&pf);
+      rc = hfc_character_eval_run(ev, &cp, NULL, NULL);
+      hfc_params_frame_clear(&pf);
+      if (rc < 0) goto out;
+      hfc_character_eval_normals(ev, normals_d);
+      for (size_t k = 0; k < 3 * ch->mesh->n_vertices; k++) normals[k] = (float)normals_d[k];
+      rm = (hfc_raster_mesh){ch_tri->n_vertices, NULL, hfc_character_eval_vertices(ev),
+                             ch_tri->n_faces, ch_tri->face_vertices, normals, ch_tri->uvs, cuv};
     } else {
-      HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, cmd.studio, tmp), out);
+      hfc_mesh_free(mesh);
+      free(normals);
+      free(cuv);
+      mesh = NULL;
+      normals = NULL;
+      cuv = NULL;
+      HFC_CHECK_GOTO(rc, load_mesh(path, alb.texture != NULL, &mesh, &normals), out);
+      if (alb.texture) HFC_CHECK_GOTO(rc, corner_uvs(mesh, path, &cuv), out);
+      rm = (hfc_raster_mesh){mesh->n_vertices, mesh->positions, NULL, mesh->n_faces,
+                             mesh->face_vertices, normals, alb.texture ? mesh->uvs : NULL, cuv};
+      alb.colors = alb.texture ? NULL : mesh->colors;
     }
-    hfc_mesh_free(mesh);
-    free(normals);
-    mesh = NULL;
-    normals = NULL;
-    HFC_CHECK_GOTO(rc, load_mesh(path, &mesh, &normals), out);
-    hfc_raster_mesh rm = {mesh->n_vertices, mesh->positions, NULL, mesh->n_faces,
-                          mesh->face_vertices, normals, NULL, NULL};
-    alb.colors = mesh->colors;
     char mesh_path[4096];
     snprintf(mesh_path, sizeof mesh_path, "%s", path);
     for (size_t vi = 0; vi < n_views; vi++) {
@@ -274,15 +394,19 @@ int main(int argc, char **argv) {
       if (img->channels < 3)
         HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: %d channels, expected RGB", path, img->channels);
       HFC_CHECK_GOTO(rc, hfc_image_check_same_size(mask, mpath, img, path), out);
-      if (!r || hfc_raster_width(r) != v->width || hfc_raster_height(r) != v->height) {
+      int ss = cmd.ssaa;
+      if (!r || hfc_raster_width(r) != ss * v->width || hfc_raster_height(r) != ss * v->height) {
         hfc_raster_free(r);
         r = NULL;
-        HFC_CHECK_GOTO(rc, hfc_raster_create(v->width, v->height, &r), out);
+        HFC_CHECK_GOTO(rc, hfc_raster_create(ss * v->width, ss * v->height, &r), out);
       }
-      HFC_CHECK_GOTO(rc, hfc_raster_draw(r, &rm, &v->cam, mesh_path), out);
+      hfc_raster_camera scam = v->cam;
+      if (ss > 1) scam = hfc_raster_camera_scaled(&v->cam, ss);
+      HFC_CHECK_GOTO(rc, hfc_raster_draw(r, &rm, &scam, mesh_path), out);
       hfc_lightfit_view_opts vo;
       vo.n_samples = cmd.samples;
       vo.edge_margin = cmd.edge;
+      vo.ssaa = ss;
       vo.seed = ((uint64_t)(uint32_t)cmd.seed << 32) ^ ((uint64_t)v->camera_id << 20) ^ (uint64_t)fr;
       HFC_CHECK_GOTO(rc, hfc_lightfit_add_view(v->fit, r, &rm, &alb, img, mask, &vo, path, NULL),
                      out);
@@ -304,6 +428,37 @@ int main(int argc, char **argv) {
       goto out;
     }
   }
+  if (cmd.compare) {
+    HFC_CHECK_GOTO(rc, studio_path(path, sizeof path, cmd.compare), cmp_fail);
+    HFC_CHECK_GOTO(rc, hfc_sh_lighting_read(path, &truth), cmp_fail);
+    for (size_t vi = 0; vi < n_views; vi++) {
+      const double *ref = NULL;
+      for (size_t k = 0; k < truth->n_cameras; k++)
+        if (truth->camera_ids[k] == views[vi].camera_id) ref = truth->coeffs + 27 * k;
+      if (!ref)
+        HFC_FAIL_GOTO(rc, cmp_fail, HFC_EINVAL, "%s: no lighting for camera %u", path,
+                      views[vi].camera_id);
+      const double *fit = light->coeffs + 27 * vi;
+      double num = 0, den = 0, rms_fit[3], rms_ref[3];
+      for (int k = 0; k < 27; k++) {
+        num += (fit[k] - ref[k]) * (fit[k] - ref[k]);
+        den += ref[k] * ref[k];
+      }
+      HFC_CHECK_GOTO(rc, hfc_lightfit_rms(views[vi].fit, fit, rms_fit), cmp_fail);
+      HFC_CHECK_GOTO(rc, hfc_lightfit_rms(views[vi].fit, ref, rms_ref), cmp_fail);
+      double a = rms_fit[0] * rms_fit[0] + rms_fit[1] * rms_fit[1] + rms_fit[2] * rms_fit[2];
+      double b = rms_ref[0] * rms_ref[0] + rms_ref[1] * rms_ref[1] + rms_ref[2] * rms_ref[2];
+      /* stdout, one line per camera, so that scripts and tests can read it */
+      printf("camera %u (%s): coefficient_error %.6f rms_fit %.6f rms_given %.6f rms_ratio %.6f\n",
+             views[vi].camera_id, views[vi].folder, den > 0 ? sqrt(num / den) : sqrt(num),
+             sqrt(a / 3), sqrt(b / 3), b > 0 ? sqrt(a / b) : 0.0);
+    }
+  }
+cmp_fail:
+  if (rc < 0) {
+    free(st);
+    goto out;
+  }
   rc = hfc_sh_lighting_write(cmd.output, light);
   if (rc == 0)
     for (size_t vi = 0; vi < n_views; vi++)
@@ -318,9 +473,16 @@ out:
   hfc_colmap_model_free(model);
   hfc_raster_free(r);
   hfc_mesh_free(mesh);
+  hfc_mesh_free(ch_tri);
   free(normals);
+  free(normals_d);
+  free(cuv);
+  hfc_image_free(texture);
+  hfc_character_eval_free(ev);
+  hfc_character_free(ch);
   hfc_image_free(img);
   hfc_image_free(mask);
   hfc_sh_lighting_free(light);
+  hfc_sh_lighting_free(truth);
   return rc < 0 ? hfc_cli_fail(&TOOL) : 0;
 }

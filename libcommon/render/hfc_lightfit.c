@@ -9,9 +9,10 @@
 #include "core/hfc_error.h"
 #include "render/hfc_sh.h"
 
+/* One pixel: per channel c the design row a[9c + k] (albedo times SH basis k, averaged over
+ * the pixel's subsamples when the view is supersampled) and the observed value. */
 typedef struct sample {
-  double y[9];
-  double albedo[3];
+  double a[27];
   double obs[3];
 } sample;
 
@@ -38,12 +39,24 @@ void hfc_lightfit_free(hfc_lightfit *f) {
 
 size_t hfc_lightfit_n_samples(const hfc_lightfit *f) { return f->n; }
 
-int hfc_lightfit_add(hfc_lightfit *f, const double n[3], const double albedo[3],
-                     const double observed[3]) {
+/* The design rows of a unit-free normal n and albedo; 1 when unusable. */
+static int design_rows(const double n[3], const double albedo[3], double a[27]) {
   double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   if (!(l > 0) || !isfinite(l)) return 1;
   for (int c = 0; c < 3; c++)
-    if (!isfinite(albedo[c]) || !isfinite(observed[c])) return 1;
+    if (!isfinite(albedo[c])) return 1;
+  double u[3] = {n[0] / l, n[1] / l, n[2] / l}, y[9];
+  hfc_sh_basis(u, y, NULL);
+  for (int c = 0; c < 3; c++)
+    for (int k = 0; k < 9; k++) a[9 * c + k] = albedo[c] * y[k];
+  return 0;
+}
+
+int hfc_lightfit_add_rows(hfc_lightfit *f, const double a[27], const double observed[3]) {
+  for (int c = 0; c < 3; c++)
+    if (!isfinite(observed[c])) return 1;
+  for (int k = 0; k < 27; k++)
+    if (!isfinite(a[k])) return 1;
   if (f->n == f->cap) {
     size_t nc = f->cap ? 2 * f->cap : 1024;
     sample *q = hfc_realloc_array(f->s, nc, sizeof *q);
@@ -52,11 +65,16 @@ int hfc_lightfit_add(hfc_lightfit *f, const double n[3], const double albedo[3],
     f->cap = nc;
   }
   sample *s = &f->s[f->n++];
-  double u[3] = {n[0] / l, n[1] / l, n[2] / l};
-  hfc_sh_basis(u, s->y, NULL);
-  memcpy(s->albedo, albedo, sizeof s->albedo);
+  memcpy(s->a, a, sizeof s->a);
   memcpy(s->obs, observed, sizeof s->obs);
   return 0;
+}
+
+int hfc_lightfit_add(hfc_lightfit *f, const double n[3], const double albedo[3],
+                     const double observed[3]) {
+  double a[27];
+  if (design_rows(n, albedo, a)) return 1;
+  return hfc_lightfit_add_rows(f, a, observed);
 }
 
 static uint64_t splitmix(uint64_t *x) {
@@ -97,7 +115,11 @@ int hfc_lightfit_add_view(hfc_lightfit *f, const hfc_raster *r, const hfc_raster
                           const hfc_image *mask, const hfc_lightfit_view_opts *o,
                           const char *label, size_t *n_added) {
   if (n_added) *n_added = 0;
-  int w = hfc_raster_width(r), h = hfc_raster_height(r);
+  int ss = o->ssaa > 1 ? o->ssaa : 1;
+  HFC_RETURN_ERROR_IF(ss > 16 || hfc_raster_width(r) % ss || hfc_raster_height(r) % ss,
+                      HFC_EINVAL, "%s: the raster is not %d x the image size", label, ss);
+  int w = hfc_raster_width(r) / ss, h = hfc_raster_height(r) / ss;
+  int rw = w * ss;
   HFC_RETURN_ERROR_IF(image->width != w || image->height != h, HFC_EMISMATCH,
                       "%s: image is %dx%d, the camera %dx%d", label, image->width, image->height,
                       w, h);
@@ -122,7 +144,12 @@ int hfc_lightfit_add_view(hfc_lightfit *f, const hfc_raster *r, const hfc_raster
     for (int x = 0; x < w; x++) {
       size_t p = (size_t)y * w + x;
       float mv = hfc_image_sample_f32(mr, (size_t)x * mask->channels, mask->type);
-      fg[p] = mv >= 0.5f && ids[p] >= 0;
+      /* every subsample of the pixel on the mesh */
+      int covered = 1;
+      for (int sy = 0; sy < ss && covered; sy++)
+        for (int sx = 0; sx < ss && covered; sx++)
+          covered = ids[(size_t)(y * ss + sy) * rw + (size_t)(x * ss + sx)] >= 0;
+      fg[p] = mv >= 0.5f && covered;
     }
   }
   erode(fg, ok, tmp, w, h, o->edge_margin);
@@ -148,11 +175,21 @@ int hfc_lightfit_add_view(hfc_lightfit *f, const hfc_raster *r, const hfc_raster
     size_t p = cand[i];
     int x = (int)(p % (size_t)w), y = (int)(p / (size_t)w);
     const void *ir = hfc_image_row(image, y);
-    double obs[3], alb[3], n[3] = {nrm[3 * p], nrm[3 * p + 1], nrm[3 * p + 2]};
+    double obs[3], rows[27] = {0}, sub[27];
     for (int c = 0; c < 3; c++)
       obs[c] = hfc_image_sample_f32(ir, (size_t)x * image->channels + c, image->type);
-    hfc_render_pixel_albedo(r, m, albedo, p, alb);
-    int a = hfc_lightfit_add(f, n, alb, obs);
+    /* The image is the box-filtered mean of albedo * shade over the pixel, and the model is
+     * linear in the coefficients, so the design row is the mean of the subsamples' rows. */
+    int bad = 0;
+    for (int sy = 0; sy < ss && !bad; sy++)
+      for (int sx = 0; sx < ss && !bad; sx++) {
+        size_t q = (size_t)(y * ss + sy) * rw + (size_t)(x * ss + sx);
+        double alb[3], n[3] = {nrm[3 * q], nrm[3 * q + 1], nrm[3 * q + 2]};
+        hfc_render_pixel_albedo(r, m, albedo, q, alb);
+        bad = design_rows(n, alb, sub);
+        for (int e = 0; e < 27; e++) rows[e] += sub[e] / (double)(ss * ss);
+      }
+    int a = bad ? 1 : hfc_lightfit_add_rows(f, rows, obs);
     if (a < 0) HFC_FAIL_GOTO(rc, out, a, "%s: out of memory", label);
     if (a == 0) added++;
   }
@@ -200,8 +237,8 @@ static int weighted_solve(const hfc_lightfit *f, int c, const double *w, double 
   double A[81] = {0}, b[9] = {0};
   for (size_t i = 0; i < f->n; i++) {
     const sample *s = &f->s[i];
-    double a = s->albedo[c], wi = w ? w[i] : 1.0, row[9];
-    for (int k = 0; k < 9; k++) row[k] = a * s->y[k];
+    double wi = w ? w[i] : 1.0, row[9];
+    for (int k = 0; k < 9; k++) row[k] = s->a[9 * c + k];
     for (int j = 0; j < 9; j++) {
       b[j] += wi * row[j] * s->obs[c];
       for (int k = 0; k <= j; k++) A[9 * j + k] += wi * row[j] * row[k];
@@ -242,8 +279,8 @@ int hfc_lightfit_solve(const hfc_lightfit *f, const hfc_lightfit_opts *o, const 
       for (size_t i = 0; i < f->n; i++) {
         const sample *s = &f->s[i];
         double pred = 0;
-        for (int k = 0; k < 9; k++) pred += x[k] * s->y[k];
-        ar[i] = fabs(s->obs[c] - s->albedo[c] * pred);
+        for (int k = 0; k < 9; k++) pred += x[k] * s->a[9 * c + k];
+        ar[i] = fabs(s->obs[c] - pred);
       }
       memcpy(w, ar, f->n * sizeof(double));
       qsort(w, f->n, sizeof(double), cmp_double);
@@ -262,8 +299,8 @@ int hfc_lightfit_solve(const hfc_lightfit *f, const hfc_lightfit_opts *o, const 
       for (size_t i = 0; i < f->n; i++) {
         const sample *s = &f->s[i];
         double pred = 0;
-        for (int k = 0; k < 9; k++) pred += x[k] * s->y[k];
-        double rr = s->obs[c] - s->albedo[c] * pred;
+        for (int k = 0; k < 9; k++) pred += x[k] * s->a[9 * c + k];
+        double rr = s->obs[c] - pred;
         ss += rr * rr;
         down += fabs(rr) > thr;
       }
@@ -275,4 +312,20 @@ int hfc_lightfit_solve(const hfc_lightfit *f, const hfc_lightfit_opts *o, const 
 out:
   free(w);
   return rc;
+}
+
+int hfc_lightfit_rms(const hfc_lightfit *f, const double coeffs[27], double rms[3]) {
+  HFC_RETURN_ERROR_IF(f->n == 0, HFC_ERANGE, "lighting fit: no samples");
+  for (int c = 0; c < 3; c++) {
+    double ss = 0.0;
+    for (size_t i = 0; i < f->n; i++) {
+      const sample *s = &f->s[i];
+      double pred = 0.0;
+      for (int k = 0; k < 9; k++) pred += coeffs[9 * c + k] * s->a[9 * c + k];
+      double r = s->obs[c] - pred;
+      ss += r * r;
+    }
+    rms[c] = sqrt(ss / (double)f->n);
+  }
+  return HFC_OK;
 }

@@ -51,6 +51,9 @@ typedef struct hfc_lightfit_view_opts {
   int edge_margin; /* eligible: every pixel within this Chebyshev distance (px) is both
                       inside the mask and rendered by the mesh (default 2) */
   uint64_t seed;   /* selection seed (combine the tool's --seed with camera and frame) */
+  int ssaa;        /* 0 or 1: the raster has the image's size; s > 1: the raster is s x the
+                      image in each direction and each pixel's design row is the mean over its
+                      s x s subsamples (for anti-aliased images: match the renderer's factor) */
 } hfc_lightfit_view_opts;
 
 /* Adds samples from a view whose mesh r has just drawn (hfc_raster_draw with the same m):
@@ -68,5 +71,13 @@ int hfc_lightfit_add_view(hfc_lightfit *f, const hfc_raster *r, const hfc_raster
  * stats may be NULL. */
 int hfc_lightfit_solve(const hfc_lightfit *f, const hfc_lightfit_opts *o, const char *label,
                        double coeffs[27], hfc_lightfit_stats *stats);
+
+/* Adds one sample from its design rows a[9 c + k] (the albedo of channel c times SH basis
+ * value k, or a pixel's mean of those) and the observed colour; 1 when not finite. */
+int hfc_lightfit_add_rows(hfc_lightfit *f, const double a[27], const double observed[3]);
+
+/* Unweighted RMS rendering residual per channel of the samples under coeffs[27] (a fitted or a
+ * known lighting), so that two lightings can be compared on the same pixels. */
+int hfc_lightfit_rms(const hfc_lightfit *f, const double coeffs[27], double rms[3]);
 
 #endif

@@ -118,7 +118,7 @@ static void test_lightfit_sphere(void **state) {
       hfc_raster_mesh m = {sph[f].n_vertices, NULL, sph[f].pos, sph[f].n_triangles,
                            sph[f].tris, sph[f].normals, NULL, NULL};
       HFC_ASSERT_OK(hfc_raster_draw(r, &m, &cams[i], "fit"));
-      hfc_lightfit_view_opts vo = {N_SAMPLES, 2, 1000 * (uint64_t)i + (uint64_t)f};
+      hfc_lightfit_view_opts vo = {N_SAMPLES, 2, 1000 * (uint64_t)i + (uint64_t)f, 1};
       size_t added;
       HFC_ASSERT_OK(hfc_lightfit_add_view(lf, r, &m, &A, img[i][f], mask[i][f], &vo, "v", &added));
       assert_int_equal(added, N_SAMPLES);
@@ -178,7 +178,7 @@ static void test_lightfit_sphere(void **state) {
   HFC_ASSERT_OK(hfc_image_create(W - 1, H, 1, HFC_PIXEL_U8, &small));
   hfc_raster_mesh m = {sph[0].n_vertices, NULL, sph[0].pos, sph[0].n_triangles, sph[0].tris,
                        sph[0].normals, NULL, NULL};
-  hfc_lightfit_view_opts vo = {100, 2, 1};
+  hfc_lightfit_view_opts vo = {100, 2, 1, 1};
   HFC_ASSERT_FAILS_WITH(hfc_lightfit_add_view(lf, r, &m, &A, img[0][0], small, &vo, "m.png", NULL),
                         "m.png: mask is 319x240");
   hfc_image_free(small);
