@@ -105,7 +105,7 @@ static const hfc_tool TOOL = {
     "hfc-charconv [options] IN [-o OUT] [--info]",
     "Reads IN by its extension (.glb, .gltf: a hifecap character file or any skinned glTF 2.0),\n"
     "or, when IN is a folder, as MakeHuman assets (--rig, --weights, --clothing),\n"
-    "and writes OUT as a hifecap character file (docs/parts/character-file.md). A foreign glTF\n"
+    "and writes OUT as a hifecap character file (docs/formats.md). A foreign glTF\n"
     "gets its skin's joints ordered parents first with one root, 3 free rotational DOFs per\n"
     "joint and renormalised weights. --info prints counts and bounds. At least one of -o and\n"
     "--info is needed. The input is validated completely, so a bad file never produces output.",

@@ -1,7 +1,7 @@
 /* hfc-key: green-screen keying of frames into binary masks (and optionally soft alpha and
  * spill-suppressed colour). Single mode keys one frame to -o MASK; batch mode (-O OUTDIR)
  * keys many frames in parallel, naming outputs by input basename with ".png".
- * The algorithm and every option are described in docs/parts/keying.md. */
+ * The algorithm and every option are described in docs/keying.md. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

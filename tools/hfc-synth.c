@@ -99,7 +99,7 @@ static const hfc_tool TOOL = {
     "STUDIO_DIR",
     "Writes calib/ (COLMAP text model and EasyMocap YAML), images/camXX/NNNNNN.png,\n"
     "gt/ (masks, meshes, points, keypoints, params, lighting), a rest-pose scan/ sequence and\n"
-    "calibration-board sequences under boards/ (docs/parts/synth.md). The actor is the\n"
+    "calibration-board sequences under boards/ (docs/synth.md). The actor is the\n"
     "MakeHuman body in a skirt or tights, driven by a CMU motion-capture clip, with cloth\n"
     "wrinkles, a lagging skirt, facial expressions and finger motion. --preset picks the\n"
     "defaults; every other option overrides them. Output depends only on the options.",

@@ -2,7 +2,7 @@
  *
  * A BVH file is a HIERARCHY (ROOT / JOINT / End Site blocks with OFFSET and CHANNELS) followed
  * by a MOTION block (Frames: N, Frame Time: dt, then N lines of values, one value per channel in
- * the order the channels were declared, depth first). See docs/parts/motion.md for the accepted
+ * the order the channels were declared, depth first). See docs/character.md for the accepted
  * grammar and limits.
  *
  * Conventions used here (and by hfc_retarget.h):

@@ -1,4 +1,4 @@
-/* glTF 2.0 character files (see hfc_gltf.h and docs/parts/character-file.md).
+/* glTF 2.0 character files (see hfc_gltf.h and docs/formats.md).
  *
  * Writer: the binary chunk is built first (one bufferView per array, 4-byte aligned), the JSON
  * beside it with cJSON; doubles go into the JSON as raw "%.17g" text so that strtod gives back the

@@ -4,7 +4,7 @@
  * The standard parts (triangulated mesh, skin, joints as nodes, texture as embedded PNG, morph
  * targets) open in Blender and three.js; everything a hifecap character holds beyond them
  * (polygon structure, DOFs and limits, the exact skin table, rigidity, embedded graph, landmarks,
- * blendshape CSR) is in documented extras (docs/parts/character-file.md, asset.extras.hifecap).
+ * blendshape CSR) is in documented extras (docs/formats.md, asset.extras.hifecap).
  * Reading one of our files back gives a character identical bit for bit (every array, every
  * double), except a texture that was not U8 / U16 (stored as 16-bit PNG).
  *

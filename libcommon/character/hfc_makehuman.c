@@ -1,4 +1,4 @@
-/* MakeHuman hm08 assets -> hfc_character (see hfc_makehuman.h and docs/parts/makehuman.md).
+/* MakeHuman hm08 assets -> hfc_character (see hfc_makehuman.h and docs/character.md).
  *
  * Outline of hfc_makehuman_load:
  *   1. base.obj (full, 19,158 vertices: the .mhskel / .mhw / .target indices refer to it), the

@@ -1,6 +1,6 @@
 /* MakeHuman "hm08" assets (base mesh, .mhskel rigs, .mhw skin weights, expression targets) loaded
  * into the plain-data rigged character of hfc_character.h, with an OpenPose keypoint map as
- * character landmarks. docs/parts/makehuman.md has the full definitions (frames, DOF limits,
+ * character landmarks. docs/character.md has the full definitions (frames, DOF limits,
  * rigidity labels, the keypoint table, units).
  *
  * The asset folder (dir) has the layout of $HFC_DATA_DIR/makehuman:

@@ -1,5 +1,5 @@
 /* Joint-name tables and rest-pose-aligned retargeting (see hfc_retarget.h and
- * docs/parts/motion.md for the equations). */
+ * docs/character.md for the equations). */
 #include "character/hfc_retarget.h"
 
 #include <math.h>

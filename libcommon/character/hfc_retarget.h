@@ -3,9 +3,9 @@
  * Names go through a canonical joint set (HFC_CJ_*): every naming style found in the data has a
  * table (source name -> canonical joint, or "known, not transferred" for twist, face, toe and
  * End-Site-like helper bones); a target rig's names are mapped with the table of its own style.
- * The tables are listed in docs/parts/motion.md.
+ * The tables are listed in docs/character.md.
  *
- * Retargeting is rest-pose alignment in world space (docs/parts/motion.md has the maths):
+ * Retargeting is rest-pose alignment in world space (docs/character.md has the maths):
  *   C      rotation from the source's world axes to the target's, from the hips->head (up) and
  *          right->left thigh (left) directions of both rest poses;
  *   dR_s   W_s(frame) W_s(ref)^-1, the world rotation change of source joint s since the

@@ -7,7 +7,7 @@
  *    OpenCV's radial-tangential distortion (k1, k2, p1, p2, k3). OpenCV's 5-coefficient
  *    distortion from a YAML file fits it as it is. All projection functions take this form.
  *
- * Conventions (docs/parts/cameras.md has the details):
+ * Conventions (docs/formats.md has the details):
  *  - A pose maps world to camera: x_cam = R * x_world + t (COLMAP and OpenCV agree). The
  *    quaternion is (qw, qx, qy, qz), COLMAP's order, Hamilton convention. Rotation matrices are
  *    row-major double[9]: R[3*row + col].

@@ -11,7 +11,7 @@
  *
  * Why our own code rather than cv::distanceTransform(DIST_L2, DIST_MASK_PRECISE): OpenCV's
  * result is exact to float rounding (checked: max error 5e-7 px against brute force), but it
- * runs 12 ms per 1024x1024 on one core (this code: see docs/parts/dt.md), parallelises with TBB
+ * runs 12 ms per 1024x1024 on one core (this code: see docs/formats.md), parallelises with TBB
  * outside --threads, and has no notion of an empty target set (it returns 3.2e7). */
 #include "image/hfc_dt.h"
 

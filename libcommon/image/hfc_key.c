@@ -1,4 +1,4 @@
-/* Green-screen keying (see hfc_key.h and docs/parts/keying.md).
+/* Green-screen keying (see hfc_key.h and docs/keying.md).
  *
  * Notation: I the pixel (RGB, 0..1), B the clean plate (the screen as it is behind the actor,
  * shadows included), F the foreground colour, alpha the coverage: I = alpha F + (1-alpha) B.
@@ -56,7 +56,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-/* Tuning constants (see docs/parts/keying.md for why each has its value). */
+/* Tuning constants (see docs/keying.md for why each has its value). */
 #define LUT_N 128            /* chromaticity table cells per axis */
 #define N_ARCS 16            /* border arcs sampled for the screen's chromaticities */
 #define N_DIRS 16            /* directions searched for foreground candidates */

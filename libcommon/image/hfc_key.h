@@ -1,6 +1,6 @@
 /* Green-screen keying: soft alpha, a cleaned binary mask and spill suppression.
  *
- * The method (details in docs/parts/keying.md and at the top of hfc_key.c):
+ * The method (details in docs/keying.md and at the top of hfc_key.c):
  *   1. key colour K: given, or the per-channel median of the screen-like border pixels;
  *   2. the screen: pixels whose chromaticity lies in the screen's range read off the frame
  *      border (shadows and uneven light keep chromaticity), split into regions at sharp edges;

@@ -1,5 +1,5 @@
 /* EasyMocap camera files: intri.yml and extri.yml (OpenCV FileStorage YAML), and conversion
- * to and from COLMAP models. Key rules (docs/parts/cameras.md):
+ * to and from COLMAP models. Key rules (docs/formats.md):
  *
  *   intri.yml  names      list of camera names (required, unique, [A-Za-z0-9_-]+)
  *              K_<cam>    3x3 camera matrix [fx 0 cx; 0 fy cy; 0 0 1] (required; no skew)

@@ -1,5 +1,5 @@
 /* COLMAP sparse models: cameras, images (poses and 2D points) and points3D, in COLMAP's text
- * and binary formats (COLMAP 3.8, src/base/reconstruction.cc; docs/parts/cameras.md).
+ * and binary formats (COLMAP 3.8, src/base/reconstruction.cc; docs/formats.md).
  *
  * Reading is strict, because a model that COLMAP would misread silently is worse than an error:
  * counts are checked against the bytes left before anything is allocated, NaN and infinity are

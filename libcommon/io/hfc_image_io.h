@@ -13,7 +13,7 @@
  *   "x.png: empty file", "x.png: not a PNG file", "x.exr: not an EXR file"   (HFC_EFORMAT)
  *   "x.png: truncated or corrupt PNG file (<decoder's reason>)"             (HFC_EFORMAT)
  *   "x.png: image size 70000x1 exceeds the limit of 65536"                  (HFC_ERANGE)
- * Writing chooses the format from the extension and stores (see docs/parts/image-io.md):
+ * Writing chooses the format from the extension and stores (see docs/formats.md):
  *   PNG  U8 -> 8-bit, U16 -> 16-bit, F16/F32 -> 16-bit (clamped to 0..1)
  *   JPEG U8 (other types converted), 1 or 3 channels (alpha dropped)
  *   TIFF U8, U16, F32 as they are; F16 -> F32 (half TIFF is rarely readable elsewhere)

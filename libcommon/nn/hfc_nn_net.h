@@ -10,7 +10,7 @@
  * shape and reused for every later call with that shape: after the first training step,
  * forward/backward/zero_grad do not allocate (a new batch size re-plans, which allocates).
  *
- * Config format (docs/parts/nn.md): one layer per line,
+ * Config format (docs/nn.md): one layer per line,
  *   input c=3 h=64 w=64
  *   conv name=conv1 out=64 k=7 s=2 p=3 bias=0
  *   bn name=bn1

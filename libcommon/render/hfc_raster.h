@@ -1,6 +1,6 @@
 /* Z-buffer triangle rasteriser (CPU, OpenMP, deterministic).
  *
- * Conventions (docs/parts/render.md has the details):
+ * Conventions (docs/render.md has the details):
  *  - Camera: pinhole fx, fy, cx, cy in COLMAP's pixel convention (the top-left pixel covers
  *    [0,1)x[0,1), its centre is (0.5, 0.5)); pose world-to-camera x_cam = R x_world + t with R
  *    row-major (geom/hfc_camera.h). Lens distortion is not supported: undistort the images

@@ -10,7 +10,7 @@
  * Coefficient layout: double[27] = [channel][9], i.e. coeffs[9 * c + k] is c_k of channel c
  * (R = 0, G = 1, B = 2). Basis order k = 0..8 as in the formula above.
  *
- * Lighting file (text, C locale, %.17g, '#' header; docs/parts/render.md):
+ * Lighting file (text, C locale, %.17g, '#' header; docs/render.md):
  *   # hifecap SH lighting v1
  *   # shade(n) = c0 + c1*y + c2*z + c3*x + c4*x*y + c5*y*z + c6*(3*z^2-1) + c7*x*z + c8*(x^2-y^2)
  *   # n: unit world-space normal; colour = albedo * shade per channel (RGB, values 0..1)

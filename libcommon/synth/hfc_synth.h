@@ -1,5 +1,5 @@
 /* The synthetic green-screen studio (hfc-synth): one call renders a complete multi-view
- * recording with exact ground truth into a studio folder (layout in docs/parts/synth.md and
+ * recording with exact ground truth into a studio folder (layout in docs/synth.md and
  * docs/formats.md).
  *
  *   hfc_synth_opts o;

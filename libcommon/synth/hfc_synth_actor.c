@@ -160,7 +160,7 @@ static void atlas_uv(uint32_t v, double *u, double *w) {
 
 /* The character file of the studio (gt/character.glb): the loaded character with one atlas
  * texcoord per polygon corner and the baked albedo as its texture, so that gt/params and this
- * file reproduce the kinematic part of the GT meshes (docs/parts/synth.md). */
+ * file reproduce the kinematic part of the GT meshes (docs/synth.md). */
 static int write_character(const hfc__actor *a, const char *dir) {
   int rc = HFC_OK;
   char path[4200];

@@ -6,7 +6,7 @@
  * S_f < 5 max(median_f S, J_f). J_f also covers the 137 keypoint landmarks (fingertips, face),
  * which ride rigidly on their joints, so that a rig without finger bones (cmu_mb) is judged
  * against how far its hands really travel. The plain "5x its median" rule fails on the source clips
- * themselves (a clip that stands still and then jumps has a tiny median; docs/parts/motion.md
+ * themselves (a clip that stands still and then jumps has a tiny median; docs/character.md
  * measures 97x and 1262x on the BVH joints), so the skeleton's own step is the yardstick where
  * the actor really moves fast. */
 #include <math.h>

@@ -412,7 +412,7 @@ static void test_large(void **state) {
   hfc_image_free(d);
   hfc_image_free(m);
 
-  /* Timing of a disc of radius 300 in 1024 x 1024, one thread, for docs/parts/dt.md. */
+  /* Timing of a disc of radius 300 in 1024 x 1024, one thread, for docs/formats.md. */
   HFC_ASSERT_OK(hfc_image_create(n, n, 1, HFC_PIXEL_U8, &m));
   for (int y = 0; y < n; y++)
     for (int x = 0; x < n; x++)

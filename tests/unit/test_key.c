@@ -1,7 +1,7 @@
 /* Unit tests of image/hfc_key (green-screen keying) and image/hfc_greenscreen (the synthetic
  * frames it is measured on).
  *
- * Acceptance metric, per generated frame (also in docs/parts/keying.md):
+ * Acceptance metric, per generated frame (also in docs/keying.md):
  *   mask IoU   = |M_est & M_gt| / |M_est | M_gt| with M = (alpha >= 0.5);
  *   band MAE   = mean |alpha_est - alpha_gt| over the boundary band: every pixel within
  *                Chebyshev distance 3 (a 7x7 square) of a seed pixel, the seeds being the
@@ -114,7 +114,7 @@ typedef struct key_case {
  * chroma (what hfc_image_write produces) smears chroma over 8-16 px blocks; with the luma
  * guided-filter refinement the mask meets IoU 0.99 (measured 0.9905) but the soft edge pixels
  * stay 0.2 off on average, band MAE 0.043, so that case does NOT meet the 0.02 MAE target: its
- * MAE bound is a regression guard just above the measured value (docs/parts/keying.md, "JPEG"). */
+ * MAE bound is a regression guard just above the measured value (docs/keying.md, "JPEG"). */
 static const key_case CASES[] = {
     {"plain (striped shirt, jeans)", 384, HFC_GS_OUTFIT_PLAIN, 0.010, 0, 0.30, 1, 0, 1, 0.99, 0.02},
     {"dark green shirt", 384, HFC_GS_OUTFIT_DARK_GREEN, 0.010, 0, 0.30, 1, 0, 2, 0.99, 0.02},

@@ -4,7 +4,7 @@
  * - a U-Net (depth 2, base 8) predicts, per pixel, the displacement from the pixel to the centre
  *   of a blob in a 16x16 image (a 2-channel map).
  * Both train with Adam (nn/hfc_nn_optim.h) and must reach the
- * validation loss documented in docs/parts/nn.md within the documented number of steps, stated
+ * validation loss documented in docs/nn.md within the documented number of steps, stated
  * relative to the baseline of predicting the mean target (the target variance). */
 #include "hfc_test.h"
 
