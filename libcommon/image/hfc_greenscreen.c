@@ -14,6 +14,7 @@
  * The figure is built from tapered capsules and ellipses in pixel units; the inside tests are
  * exact, so the coverage is exact up to the 36-sample quadrature that defines the ground truth. */
 #include "image/hfc_greenscreen.h"
+#include "core/hfc_rng.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -34,34 +35,14 @@ typedef struct rng {
   uint64_t s[4];
 } rng;
 
-static uint64_t splitmix64(uint64_t *x) {
-  uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 static void rng_seed(rng *r, uint64_t seed) {
   uint64_t x = seed;
-  for (int i = 0; i < 4; i++) r->s[i] = splitmix64(&x);
+  for (int i = 0; i < 4; i++) r->s[i] = hfc_rng_splitmix64(&x);
 }
 
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t rng_u64(rng *r) { return hfc_rng_xoshiro256(r->s); }
 
-static uint64_t rng_u64(rng *r) {
-  uint64_t *s = r->s;
-  uint64_t result = rotl(s[1] * 5, 7) * 9;
-  uint64_t t = s[1] << 17;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = rotl(s[3], 45);
-  return result;
-}
-
-static double rng_uni(rng *r) { return (double)(rng_u64(r) >> 11) * (1.0 / 9007199254740992.0); }
+static double rng_uni(rng *r) { return hfc_rng_unit(rng_u64(r)); }
 static double rng_range(rng *r, double a, double b) { return a + (b - a) * rng_uni(r); }
 static int rng_int(rng *r, int n) { return (int)(rng_uni(r) * n); }
 
@@ -74,7 +55,7 @@ static double rng_gauss(rng *r) {
 /* Lattice value noise in [0, 1]: hash of the integer corners, smoothstep interpolation. */
 static double hash01(uint64_t seed, int64_t x, int64_t y) {
   uint64_t h = seed ^ ((uint64_t)x * 0x9e3779b97f4a7c15ULL) ^ ((uint64_t)y * 0xc2b2ae3d27d4eb4fULL);
-  return (double)(splitmix64(&h) >> 11) * (1.0 / 9007199254740992.0);
+  return hfc_rng_unit(hfc_rng_splitmix64(&h));
 }
 
 static double vnoise(uint64_t seed, double x, double y) {

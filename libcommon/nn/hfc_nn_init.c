@@ -4,17 +4,11 @@
 #include <math.h>
 
 #include "core/hfc_error.h"
+#include "core/hfc_rng.h"
 #include "io/hfc_safetensors.h"
 
-#define GOLDEN 0x9E3779B97F4A7C15ULL
-
-static uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+#define GOLDEN HFC_RNG_GOLDEN
+#define mix64 hfc_rng_mix64
 
 void hfc_nn_rng_seed(hfc_nn_rng *r, uint64_t seed, uint64_t stream) {
   uint64_t x = seed ^ (stream * GOLDEN);
@@ -24,20 +18,9 @@ void hfc_nn_rng_seed(hfc_nn_rng *r, uint64_t seed, uint64_t stream) {
   }
 }
 
-uint64_t hfc_nn_rng_next(hfc_nn_rng *r) {
-  uint64_t *s = r->s;
-  uint64_t result = rotl(s[1] * 5, 7) * 9;
-  uint64_t t = s[1] << 17;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = rotl(s[3], 45);
-  return result;
-}
+uint64_t hfc_nn_rng_next(hfc_nn_rng *r) { return hfc_rng_xoshiro256(r->s); }
 
-static double top53(uint64_t x) { return (double)(x >> 11) * (1.0 / 9007199254740992.0); }
+#define top53 hfc_rng_unit
 
 double hfc_nn_rng_uniform(hfc_nn_rng *r) { return top53(hfc_nn_rng_next(r)); }
 

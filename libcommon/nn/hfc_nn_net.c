@@ -16,6 +16,7 @@
 
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
+#include "core/hfc_rng.h"
 #include "core/hfc_file.h"
 
 typedef struct net_node {
@@ -230,12 +231,7 @@ void hfc_nn_net_zero_grad(hfc_nn_net *net) {
     if (net->params[i].grad) memset(net->params[i].grad, 0, sizeof(float) * net->params[i].numel);
 }
 
-static uint64_t splitmix64(uint64_t *s) {
-  uint64_t z = (*s += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
+#define splitmix64 hfc_rng_splitmix64
 
 void hfc_nn_net_init_default(hfc_nn_net *net, uint64_t seed) {
   uint64_t s = seed;

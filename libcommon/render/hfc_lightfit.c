@@ -7,6 +7,7 @@
 
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
+#include "core/hfc_rng.h"
 #include "render/hfc_sh.h"
 
 /* One pixel: per channel c the design row a[9c + k] (albedo times SH basis k, averaged over
@@ -77,12 +78,7 @@ int hfc_lightfit_add(hfc_lightfit *f, const double n[3], const double albedo[3],
   return hfc_lightfit_add_rows(f, a, observed);
 }
 
-static uint64_t splitmix(uint64_t *x) {
-  uint64_t z = (*x += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
+#define splitmix hfc_rng_splitmix64
 
 static int cmp_u32(const void *a, const void *b) {
   uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;

@@ -9,12 +9,9 @@
 #include "core/hfc_error.h"
 #include "io/hfc_image_io.h"
 #include "synth/hfc_synth_internal.h"
+#include "core/hfc_rng.h"
 
-static uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
+#define mix64 hfc_rng_mix64
 
 uint64_t hfc__hash(uint64_t seed, uint64_t tag, uint64_t a, uint64_t b) {
   uint64_t h = mix64(seed + 0x9e3779b97f4a7c15ULL);
@@ -31,24 +28,9 @@ void hfc__rng_init(hfc__rng *r, uint64_t seed, uint64_t tag, uint64_t a, uint64_
   }
 }
 
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+uint64_t hfc__rng_u64(hfc__rng *r) { return hfc_rng_xoshiro256(r->s); }
 
-/* xoshiro256** (Blackman & Vigna). */
-uint64_t hfc__rng_u64(hfc__rng *r) {
-  uint64_t *s = r->s;
-  uint64_t result = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = rotl(s[3], 45);
-  return result;
-}
-
-double hfc__rng_uniform(hfc__rng *r) {
-  return (double)(hfc__rng_u64(r) >> 11) * (1.0 / 9007199254740992.0);
-}
+double hfc__rng_uniform(hfc__rng *r) { return hfc_rng_unit(hfc__rng_u64(r)); }
 
 double hfc__rng_range(hfc__rng *r, double lo, double hi) {
   return lo + (hi - lo) * hfc__rng_uniform(r);
