@@ -10,6 +10,11 @@ Used by bench/torch_parity.sh and bench/nn.sh; not needed by the build or the te
       IN holds every parameter under our names plus "input" and "dy" (dL/doutput);
       runs forward (train mode) and backward, writes "output", "grad.<param>" for every
       trainable parameter, and the updated running statistics.
+  nncfg_torch.py inputs CONFIG W.safetensors OUT.safetensors [--batch B] [--seed S]
+      copies W and adds "input" ~ N(0, 1) {B, c, h, w} and "dy" ~ N(0, 1) of the output's shape.
+  nncfg_torch.py compare CONFIG OURS.safetensors TORCH.safetensors [--tol T]
+      relative error per tensor, max|a - b| / max|b| (b: PyTorch), worst per group
+      (output; grad/state by layer kind and local name); PASS when every tensor is <= T (1e-4).
   nncfg_torch.py bench CONFIG --batch B --threads T --steps S [--infer]
       prints "train_s=<seconds per step>" (forward, backward, Adam) or "infer_s=<seconds>" and
       "peak_rss_mb=<MB>".
@@ -232,14 +237,71 @@ def cmd_parity(cfg, inp, outp):
     st_write(outp, out)
 
 
+def input_shape(text):
+    first = [l.split() for l in text.splitlines() if l.split() and l.split()[0] == "input"][0]
+    o = dict(w.split("=") for w in first[1:])
+    return (int(o["c"]), int(o["h"]), int(o["w"])) if "c" in o else (int(o["f"]),)
+
+
+def cmd_inputs(cfg, wpath, outp, batch, seed):
+    text = open(cfg).read()
+    model = CfgNet(text)
+    data = st_read(wpath)
+    g = torch.Generator().manual_seed(seed)
+    x = torch.randn((batch,) + input_shape(text), generator=g)
+    model.eval()
+    with torch.no_grad():
+        shape = model(x).shape
+    data["input"] = x
+    data["dy"] = torch.randn(shape, generator=g)
+    st_write(outp, data)
+
+
+def cmd_compare(cfg, ours, theirs, tol):
+    model = CfgNet(open(cfg).read())
+    kind_of = {name: kind for kind, name, _, _ in model.steps}
+    a, b = st_read(ours), st_read(theirs)
+    groups, worst, failed, missing = {}, 0.0, [], []
+    for name in sorted(b):
+        if name not in a:
+            missing.append(name)
+            continue
+        x, y = a[name].double(), b[name].double()
+        if x.shape != y.shape:
+            missing.append(name + " (shape)")
+            continue
+        den = y.abs().max().item()
+        err = (x - y).abs().max().item() / (den if den > 0 else 1.0)
+        if name == "output":
+            group = "output"
+        else:
+            prefix, _, rest = name.partition(".")
+            layer, _, local = rest.rpartition(".")
+            group = "%s %s.%s" % (prefix, kind_of.get(layer, "?"), local)
+        g = groups.setdefault(group, [0.0, "", 0])
+        g[2] += 1
+        if err >= g[0]:
+            g[0], g[1] = err, name
+        worst = max(worst, err)
+        if not err <= tol:
+            failed.append(name)
+    for group in sorted(groups):
+        e, name, n = groups[group]
+        print("  %-22s %4d tensors  max rel err %.3e  (%s)" % (group, n, e, name))
+    ok = not failed and not missing
+    print("%s worst=%.3e tol=%.0e tensors=%d%s%s" % (
+        "PASS" if ok else "FAIL", worst, tol, sum(g[2] for g in groups.values()),
+        " over: " + ",".join(failed[:5]) if failed else "",
+        " missing: " + ",".join(missing[:5]) if missing else ""))
+    return 0 if ok else 1
+
+
 def cmd_bench(cfg, batch, threads, steps, infer):
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     text = open(cfg).read()
     model = CfgNet(text)
-    first = [l.split() for l in text.splitlines() if l.split() and l.split()[0] == "input"][0]
-    o = dict(w.split("=") for w in first[1:])
-    x = torch.randn(batch, int(o["c"]), int(o["h"]), int(o["w"]))
+    x = torch.randn((batch,) + input_shape(text))
     if infer:
         model.eval()
         with torch.no_grad():
@@ -276,6 +338,15 @@ def main(argv):
     if len(argv) >= 5 and argv[1] == "parity":
         cmd_parity(argv[2], argv[3], argv[4])
         return 0
+    if len(argv) >= 5 and argv[1] == "inputs":
+        args = argv[5:]
+        get = lambda k, d: int(args[args.index(k) + 1]) if k in args else d
+        cmd_inputs(argv[2], argv[3], argv[4], get("--batch", 2), get("--seed", 0))
+        return 0
+    if len(argv) >= 5 and argv[1] == "compare":
+        args = argv[5:]
+        tol = float(args[args.index("--tol") + 1]) if "--tol" in args else 1e-4
+        return cmd_compare(argv[2], argv[3], argv[4], tol)
     if len(argv) >= 3 and argv[1] == "bench":
         args = argv[3:]
         get = lambda k, d: int(args[args.index(k) + 1]) if k in args else d

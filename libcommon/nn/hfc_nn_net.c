@@ -18,6 +18,19 @@
 #include "core/hfc_error.h"
 #include "core/hfc_file.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+/* Wall clock for profiling (omp_get_wtime where OpenMP is on). */
+static double wall_now(void) {
+#ifdef _OPENMP
+  return omp_get_wtime();
+#else
+  return 0.0;
+#endif
+}
+
 typedef struct net_node {
   char name[HFC_NN_NAME_MAX];
   hfc_nn_layer layer;
@@ -26,6 +39,7 @@ typedef struct net_node {
   hfc_nn_tensor *in_t;  /* owned [n_in]: the inputs as views, refreshed each pass */
   hfc_nn_tensor *din_t; /* owned [n_in] */
   hfc_nn_tensor shape1; /* output shape at batch 1 (build time) */
+  double fwd_s, bwd_s;  /* accumulated wall time while profiling */
 } net_node;
 
 struct hfc_nn_net {
@@ -46,6 +60,7 @@ struct hfc_nn_net {
   int setup_shape[HFC_NN_MAX_DIMS];
   int forwarded;
   int want_input_grad;
+  int profile;
 };
 
 int hfc_nn_net_create(int ndim, const int *sample_shape, hfc_nn_net **out) {
@@ -210,6 +225,22 @@ const hfc_nn_tensor *hfc_nn_net_output_shape(const hfc_nn_net *net) {
 int hfc_nn_net_n_layers(const hfc_nn_net *net) { return net->n_nodes; }
 const hfc_nn_arena *hfc_nn_net_arena(const hfc_nn_net *net) { return net->arena; }
 
+void hfc_nn_net_set_profile(hfc_nn_net *net, int on) {
+  net->profile = !!on;
+  for (int i = 0; i < net->n_nodes; i++) net->nodes[i].fwd_s = net->nodes[i].bwd_s = 0.0;
+}
+
+int hfc_nn_net_layer_info(const hfc_nn_net *net, int i, const char **name, const char **kind,
+                          double *fwd_s, double *bwd_s) {
+  HFC_RETURN_ERROR_IF(i < 0 || i >= net->n_nodes, HFC_ERANGE, "layer index %d out of range", i);
+  const net_node *nd = &net->nodes[i];
+  if (name) *name = nd->name;
+  if (kind) *kind = nd->layer.ops->kind;
+  if (fwd_s) *fwd_s = nd->fwd_s;
+  if (bwd_s) *bwd_s = nd->bwd_s;
+  return HFC_OK;
+}
+
 void hfc_nn_net_set_input_grad(hfc_nn_net *net, int on) {
   if (!!on != net->want_input_grad) net->ready = 0;
   net->want_input_grad = !!on;
@@ -329,7 +360,9 @@ int hfc_nn_net_forward(hfc_nn_net *net, const hfc_nn_tensor *x, int train,
   for (int i = 0; i <= last; i++) {
     net_node *nd = &net->nodes[i];
     for (int k = 0; k < nd->n_in; k++) nd->in_t[k] = net->val[nd->in_val[k]];
+    double t0 = net->profile ? wall_now() : 0.0;
     int rc = nd->layer.ops->forward(nd->layer.state, nd->n_in, nd->in_t, &net->val[i + 1], train);
+    if (net->profile) nd->fwd_s += wall_now() - t0;
     if (rc < 0) {
       char msg[512];
       snprintf(msg, sizeof msg, "%s", hfc_error_message());
@@ -362,6 +395,7 @@ int hfc_nn_net_backward(hfc_nn_net *net, const float *dy) {
         net->written[v] = 1;
       }
     }
+    double t0 = net->profile ? wall_now() : 0.0;
     int rc = nd->layer.ops->backward(nd->layer.state, nd->n_in, nd->in_t, &net->val[i + 1],
                                      &net->grad[i + 1], nd->din_t);
     if (rc < 0) {
@@ -374,9 +408,10 @@ int hfc_nn_net_backward(hfc_nn_net *net, const float *dy) {
       float *g = net->grad[v].data, *s = nd->din_t[k].data;
       if (!g || s == g) continue;
       long n = (long)net->grad[v].numel;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for simd schedule(static)
       for (long j = 0; j < n; j++) g[j] += s[j];
     }
+    if (net->profile) nd->bwd_s += wall_now() - t0;
   }
   if (net->grad[0].data && !net->written[0])
     memset(net->grad[0].data, 0, sizeof(float) * net->grad[0].numel);

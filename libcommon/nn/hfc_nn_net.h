@@ -75,4 +75,13 @@ const hfc_nn_tensor *hfc_nn_net_output_shape(const hfc_nn_net *net);
 int hfc_nn_net_n_layers(const hfc_nn_net *net);
 const hfc_nn_arena *hfc_nn_net_arena(const hfc_nn_net *net);
 
+/* Profiling (hfc-nn bench --profile): when on, forward and backward add each layer's wall time
+ * (backward including the summing of fan-out gradients) to per-layer counters; turning it on or
+ * off clears them. Costs two clock reads per layer call. */
+void hfc_nn_net_set_profile(hfc_nn_net *net, int on);
+/* Layer i's name and kind (borrowed, static/owned by net) and its accumulated seconds; any
+ * output pointer may be NULL. HFC_ERANGE for i outside [0, n_layers). */
+int hfc_nn_net_layer_info(const hfc_nn_net *net, int i, const char **name, const char **kind,
+                          double *fwd_s, double *bwd_s);
+
 #endif
