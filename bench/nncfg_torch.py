@@ -181,7 +181,9 @@ class CfgNet(nn.Module):
 
     @staticmethod
     def param_name(key):
-        # "layer1__0__conv1.weight" -> "layer1.0.conv1.weight"
+        # "mods.layer1__0__conv1.weight" -> "layer1.0.conv1.weight"
+        if key.startswith("mods."):
+            key = key[len("mods."):]
         mod, _, local = key.rpartition(".")
         return mod.replace("__", ".") + "." + local
 

@@ -8,21 +8,28 @@
 # scaled by the largest PyTorch magnitude of that tensor). The worst tensor of each group is
 # printed; the verdict is over every tensor.
 #
-#   bench/torch_parity.sh [--hfc-nn PATH] [--size N] [--tol T] [--keep DIR]
+# Defaults: 64x64 input, batch 2, ResNet-18 (width 64, 30 outputs), U-Net depth 3 (base 32,
+# 32 maps, batch norm). At 128x128 with a depth-4 U-Net the problem itself is ill-conditioned
+# in float32 (a value near a ReLU/max-pool switch point flips for a 1e-6 change of the input;
+# PyTorch float32 differs from PyTorch float64 by up to 1.3e-2 there): docs/parts/nn-bench.md.
+#
+#   bench/torch_parity.sh [--hfc-nn PATH] [--size N] [--unet-depth D] [--tol T] [--keep DIR]
 # Exit 0 when all pass, 1 on a failure, 77 when python3-torch is missing (it is installed only
 # for the benches; the build and the tests never need it).
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
 hfcnn="$root/build/bin/hfc-nn"
-size=128
+size=64
 tol=1e-4
+depth=3
 keep=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --hfc-nn) hfcnn="$2"; shift 2 ;;
     --size) size="$2"; shift 2 ;;
     --tol) tol="$2"; shift 2 ;;
+    --unet-depth) depth="$2"; shift 2 ;;
     --keep) keep="$2"; shift 2 ;;
     -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "torch_parity.sh: unknown option $1" >&2; exit 2 ;;
@@ -64,6 +71,6 @@ run_net() { # name, config options...
   done
 }
 run_net resnet18 --resnet 18 --outputs 30
-run_net unet --unet --depth 4 --base 32 --out 32
+run_net unet --unet --depth "$depth" --base 32 --out 32
 [ $status -eq 0 ] && echo "torch_parity: PASS" || echo "torch_parity: FAIL"
 exit $status
