@@ -29,17 +29,17 @@ static int same_setup(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor
 static int act_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tensor *out,
                        int train) {
   const elem_state *s = st;
-  const float *x = in[0].data;
-  float *y = out->data;
+  const float *restrict x = in[0].data;
+  float *restrict y = out->data;
   long n = (long)in[0].numel;
   float al = s->alpha;
   switch (s->op) {
     case ACT_RELU:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for simd schedule(static)
       for (long i = 0; i < n; i++) y[i] = x[i] > 0.0f ? x[i] : 0.0f;
       break;
     case ACT_LEAKY:
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for simd schedule(static)
       for (long i = 0; i < n; i++) y[i] = x[i] > 0.0f ? x[i] : al * x[i];
       break;
     default:
@@ -54,21 +54,27 @@ static int act_backward(void *st, int n_in, const hfc_nn_tensor *in, const hfc_n
                         const hfc_nn_tensor *dout, hfc_nn_tensor *din) {
   const elem_state *s = st;
   if (!din[0].data) return HFC_OK;
-  const float *x = in[0].data, *y = out->data, *dy = dout->data;
-  float *dx = din[0].data;
+  const float *restrict x = in[0].data, *restrict y = out->data, *restrict dy = dout->data;
+  float *restrict dx = din[0].data;
   long n = (long)in[0].numel;
   float al = s->alpha;
   switch (s->op) {
     case ACT_RELU:
-#pragma omp parallel for schedule(static)
-      for (long i = 0; i < n; i++) dx[i] = x[i] > 0.0f ? dy[i] : 0.0f;
+#pragma omp parallel for simd schedule(static)
+      for (long i = 0; i < n; i++) {
+        float g = dy[i]; /* loaded unconditionally, so the select vectorises */
+        dx[i] = x[i] > 0.0f ? g : 0.0f;
+      }
       break;
     case ACT_LEAKY:
-#pragma omp parallel for schedule(static)
-      for (long i = 0; i < n; i++) dx[i] = x[i] > 0.0f ? dy[i] : al * dy[i];
+#pragma omp parallel for simd schedule(static)
+      for (long i = 0; i < n; i++) {
+        float g = dy[i];
+        dx[i] = x[i] > 0.0f ? g : al * g;
+      }
       break;
     default: /* d/dx alpha (e^x - 1) = alpha e^x = y + alpha */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for simd schedule(static)
       for (long i = 0; i < n; i++) dx[i] = x[i] > 0.0f ? dy[i] : dy[i] * (y[i] + al);
       break;
   }
@@ -126,6 +132,12 @@ static int add_forward(void *st, int n_in, const hfc_nn_tensor *in, hfc_nn_tenso
                        int train) {
   long n = (long)out->numel;
   float *y = out->data;
+  if (n_in == 2) { /* the residual case, vectorised */
+    const float *restrict a = in[0].data, *restrict b = in[1].data;
+#pragma omp parallel for simd schedule(static)
+    for (long i = 0; i < n; i++) y[i] = a[i] + b[i];
+    return HFC_OK;
+  }
 #pragma omp parallel for schedule(static)
   for (long i = 0; i < n; i++) {
     float v = in[0].data[i];

@@ -196,6 +196,12 @@ static void step_sgd(const hfc_nn_optim_opts *op, float *restrict p, const float
   }
 }
 
+/* sqrtf never sees a negative value here (v >= 0), so errno handling only blocks the
+ * vectorisation of the loop; vector sqrt and division are correctly rounded like the scalar ones,
+ * so results are unchanged. */
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-math-errno")))
+#endif
 static void step_adam(const hfc_nn_optim_opts *op, float *restrict p, const float *restrict g,
                       float *restrict m, float *restrict v, size_t n, double lr, double wd_d,
                       int64_t t) {
@@ -206,7 +212,7 @@ static void step_adam(const hfc_nn_optim_opts *op, float *restrict p, const floa
   const float step_size = (float)(lr / bc1), bc2_sqrt = (float)sqrt(bc2), eps = (float)op->eps;
   const int decoupled = op->kind == HFC_NN_ADAMW;
   const float decay = (float)(1.0 - lr * wd_d); /* Python doubles in PyTorch */
-#pragma omp parallel for schedule(static) if (n > 65536)
+#pragma omp parallel for simd schedule(static) if (n > 65536)
   for (size_t i = 0; i < n; i++) {
     float d = g[i];
     if (decoupled) {
