@@ -47,7 +47,7 @@ trap 'rm -rf "$tmp"' EXIT
 export OMP_NUM_THREADS="$threads"
 "$hfcnn" config --resnet 18 --outputs 30 --size 128x128 -o "$tmp/resnet18.cfg"
 "$hfcnn" config --unet --depth 4 --base 32 --out 32 --size 256x256 -o "$tmp/unet.cfg"
-echo "nn.sh: threads $threads, repeats $repeats, $steps timed steps (after 2 warm-up) per run"
+echo "nn.sh: threads $threads, repeats $repeats, $steps timed steps (after 2 warm-up) per run, OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-unset}"
 echo "nn.sh: $(nproc) cores; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 
 field() { sed -n "s/^$1=//p" "$2" | head -n 1; }
