@@ -564,7 +564,7 @@ static const command COMMANDS[] = {
 
 static void usage(FILE *to) {
   fprintf(to,
-          "hfc-nn: networks from config files (docs/nn.md, docs/nn.md)\n\n"
+          "hfc-nn: networks from config files (docs/nn.md)\n\n"
           "usage: hfc-nn COMMAND [options]   (hfc-nn COMMAND --help for each)\n\ncommands:\n");
   for (const command *c = COMMANDS; c->name; c++) fprintf(to, "  %-8s %s\n", c->name, c->help);
   fprintf(to, "\nexample:\n  hfc-nn config --resnet 18 --outputs 30 --size 128x128 -o r18.cfg\n"
