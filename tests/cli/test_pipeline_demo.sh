@@ -39,12 +39,14 @@ for v in $V; do
   assert_file "$S/masks/$v.png"
   assert_file "$S/dt/$v.exr"
 done
-# Every distance transform's minimum is 0 (contour pixels): one oiiotool run for the 4 files.
-mins=$(cd "$S/dt" && oiiotool --stats $(for v in $V; do echo "$v.exr"; done) | awk '/Stats Min/ { print $3 }')
-assert_near "$(echo "$mins" | wc -l)" 4 0 "(DT statistics for 4 views)"
-for m in $mins; do assert_near "$m" 0 1e-6 "(DT minimum)"; done
+# Every distance transform's minimum is 0 (contour pixels), and the contact sheet's size: one
+# oiiotool run (a tool start costs up to a second here).
 assert_file "$S/contact.png"
-size=$(oiiotool --info "$S/contact.png" | grep -Eo '[0-9]+ x +[0-9]+' | tr -d ' ')
+info=$(cd "$S" && oiiotool --stats $(for v in $V; do echo "dt/$v.exr"; done) contact.png)
+mins=$(echo "$info" | awk '/Stats Min/ { print $3 }')
+assert_near "$(echo "$mins" | wc -l)" 5 0 "(statistics for 4 DTs and the contact sheet)"
+for m in $(echo "$mins" | head -4); do assert_near "$m" 0 1e-6 "(DT minimum)"; done
+size=$(echo "$info" | grep '^contact.png' | grep -Eo '[0-9]+ x +[0-9]+' | tr -d ' ')
 # 4 columns (2 cameras x 2 frames) x 3 rows (images, masks, DTs) of 128 px tiles, 4 px margins.
 if [ "$size" = "532x400" ]; then pass; else fail "contact sheet size $size, want 532x400"; fi
 
