@@ -1,6 +1,7 @@
 /* Unit tests of nn/hfc_nn_gcn: parameter listing, finite-difference gradients of the whole
  * stack (input and every parameter tensor, per-node and shared weights), bit-for-bit
- * determinism, no allocation in forward/backward, and a small Adam fit. */
+ * determinism and a checkpoint round trip, no allocation in forward/backward, and a small Adam
+ * fit. */
 #include "hfc_test.h"
 
 #include <math.h>
@@ -12,6 +13,7 @@
 #endif
 
 #include "core/hfc_error.h"
+#include "nn/hfc_nn_ckpt.h"
 #include "nn/hfc_nn_gcn.h"
 #include "nn/hfc_nn_optim.h"
 
@@ -201,6 +203,12 @@ static void test_determinism(void **state) {
   run_once(a, x, r, yb, dxb);
   assert_memory_equal(ya, yb, sizeof ya);
   assert_memory_equal(dxa, dxb, sizeof dxa);
+  /* The parameter list round-trips through a checkpoint: c (other seed) then computes a's y. */
+  const char *path = hfc_test_path("gcn.safetensors");
+  HFC_ASSERT_OK(hfc_nn_ckpt_save(path, pa, n, NULL, NULL, 0));
+  HFC_ASSERT_OK(hfc_nn_ckpt_load(path, pc, n, NULL, NULL));
+  run_once(c, x, r, yb, dxb);
+  assert_memory_equal(ya, yb, sizeof ya);
   hfc_nn_gcn_free(a);
   hfc_nn_gcn_free(b);
   hfc_nn_gcn_free(c);
