@@ -44,11 +44,11 @@ int hfc_nn_conv2d_shape_check(hfc_nn_conv2d_shape *s) {
   long eh = (long)s->h_in + 2L * s->pad_h - (long)s->dil_h * (s->k_h - 1) - 1;
   long ew = (long)s->w_in + 2L * s->pad_w - (long)s->dil_w * (s->k_w - 1) - 1;
   HFC_RETURN_ERROR_IF(eh < 0, HFC_EINVAL,
-                      "conv2d: h_in = %d with pad_h = %d is smaller than the dilated kernel (%d)",
-                      s->h_in, s->pad_h, s->dil_h * (s->k_h - 1) + 1);
+                      "conv2d: h_in = %d with pad_h = %d is smaller than the dilated kernel (%ld)",
+                      s->h_in, s->pad_h, (long)s->dil_h * (s->k_h - 1) + 1);
   HFC_RETURN_ERROR_IF(ew < 0, HFC_EINVAL,
-                      "conv2d: w_in = %d with pad_w = %d is smaller than the dilated kernel (%d)",
-                      s->w_in, s->pad_w, s->dil_w * (s->k_w - 1) + 1);
+                      "conv2d: w_in = %d with pad_w = %d is smaller than the dilated kernel (%ld)",
+                      s->w_in, s->pad_w, (long)s->dil_w * (s->k_w - 1) + 1);
   s->h_out = (int)(eh / s->stride_h + 1);
   s->w_out = (int)(ew / s->stride_w + 1);
   return HFC_OK;

@@ -25,6 +25,9 @@
 #include "nn/hfc_nn_tensor.h"
 
 #define HFC_NN_NAME_MAX 128
+/* Most elements one parameter tensor may have (2^27 floats = 512 MiB, 4x VGG-16's largest): a
+ * config asking for more is rejected with a message rather than attempting the allocation. */
+#define HFC_NN_MAX_PARAM_NUMEL ((size_t)1 << 27)
 
 /* One named parameter or buffer. The memory is owned by the layer and stays at the same address
  * for the layer's lifetime (optimisers and loaders may keep these pointers). */

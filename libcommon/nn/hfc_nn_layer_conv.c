@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 #include "nn/hfc_nn_conv.h"
 #include "nn/hfc_nn_layer.h"
@@ -128,7 +129,12 @@ int hfc__nn_conv_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
     snprintf(msg, sizeof msg, "%s", hfc_error_message());
     HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: %s", a->where, msg);
   }
-  c->n_w = (size_t)s->c_out * (size_t)(s->c_in / s->groups) * (size_t)(s->k_h * s->k_w);
+  c->n_w = (size_t)s->c_out * (size_t)(s->c_in / s->groups);
+  if (hfc_size_mul(c->n_w, (size_t)s->k_h, &c->n_w) < 0 ||
+      hfc_size_mul(c->n_w, (size_t)s->k_w, &c->n_w) < 0 || c->n_w > HFC_NN_MAX_PARAM_NUMEL)
+    HFC_FAIL_GOTO(rc, fail, HFC_ERANGE,
+                  "%s: conv weight %d x %d x %d x %d exceeds the limit of %zu elements", a->where,
+                  s->c_out, s->c_in / s->groups, s->k_h, s->k_w, HFC_NN_MAX_PARAM_NUMEL);
   c->w = hfc__nn_calloc(c->n_w, sizeof(float));
   c->gw = hfc__nn_calloc(c->n_w, sizeof(float));
   if (!c->w || !c->gw) HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", a->where);

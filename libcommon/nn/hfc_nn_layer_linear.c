@@ -95,11 +95,19 @@ int hfc__nn_linear_create(hfc_nn_layer_args *a, hfc_nn_layer *out) {
                       a->n_in);
   linear_state *s = hfc__nn_calloc(1, sizeof *s);
   if (!s) return HFC_ENOMEM;
-  s->in = (int)(a->in[0].numel / (size_t)a->in[0].shape[0]);
+  size_t in = a->in[0].numel / (size_t)a->in[0].shape[0];
+  if (in > HFC_NN_MAX_PARAM_NUMEL)
+    HFC_FAIL_GOTO(rc, fail, HFC_ERANGE, "%s: linear input of %zu features exceeds the limit of %zu",
+                  a->where, in, HFC_NN_MAX_PARAM_NUMEL);
+  s->in = (int)in;
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "out", 0, 1, 1 << 24, &s->out), fail);
   HFC_CHECK_GOTO(rc, hfc__nn_opt_int(a, "bias", 1, 0, 1, &bias), fail);
   if (s->out == 0) HFC_FAIL_GOTO(rc, fail, HFC_EINVAL, "%s: linear needs out=<features>", a->where);
-  size_t nw = (size_t)s->in * (size_t)s->out;
+  size_t nw = (size_t)s->in * (size_t)s->out; /* < 2^51: no overflow */
+  if (nw > HFC_NN_MAX_PARAM_NUMEL)
+    HFC_FAIL_GOTO(rc, fail, HFC_ERANGE,
+                  "%s: linear weight %d x %d exceeds the limit of %zu elements", a->where, s->out,
+                  s->in, HFC_NN_MAX_PARAM_NUMEL);
   s->w = hfc__nn_calloc(nw, sizeof(float));
   s->gw = hfc__nn_calloc(nw, sizeof(float));
   if (!s->w || !s->gw) HFC_FAIL_GOTO(rc, fail, HFC_ENOMEM, "%s: out of memory", a->where);

@@ -83,6 +83,35 @@ bool node_number(const cv::FileNode &n, double *v) {
   return false;
 }
 
+// Line number (1-based) of the first line OpenCV 4.6's YAML parser may loop forever on, else 0
+// (found by tests/fuzz/fuzz_camyaml.c): a directive ('%' first on a line) anywhere but line 1, or
+// any text after a document start "---" other than a comment, each followed by a block
+// sequence ("---\n %YAML:1.0\nk:\n  - 1", "--- %TAG:1\n..."). No file OpenCV or EasyMocap
+// writes has either.
+size_t unsupported_line(const char *buf, size_t n, const char **why) {
+  size_t line = 1;
+  for (size_t i = 0; i < n; line++) {
+    const char *nl = static_cast<const char *>(std::memchr(buf + i, '\n', n - i));
+    size_t e = nl ? static_cast<size_t>(nl - buf) : n;
+    size_t k = i;
+    while (k < e && (buf[k] == ' ' || buf[k] == '\t' || buf[k] == '\r')) k++;
+    if (line > 1 && k < e && buf[k] == '%') {
+      *why = "a directive ('%') is only supported on the first line";
+      return line;
+    }
+    if (e - i >= 3 && std::memcmp(buf + i, "---", 3) == 0) {
+      k = i + 3;
+      while (k < e && (buf[k] == ' ' || buf[k] == '\t' || buf[k] == '\r')) k++;
+      if (k < e && (buf[k] != '#' || k == i + 3)) {
+        *why = "text after the document start '---' is not supported";
+        return line;
+      }
+    }
+    i = e + 1;
+  }
+  return 0;
+}
+
 char *dup_c(const std::string &s) {
   char *p = static_cast<char *>(std::malloc(s.size() + 1));
   if (p) std::memcpy(p, s.c_str(), s.size() + 1);
@@ -99,6 +128,9 @@ extern "C" int hfc_cvyaml_parse(const char *buf, size_t n, const char *label, hf
   if (n < 5 || std::memcmp(buf, "%YAML", 5) != 0)
     return hfc_error_set(HFC_EFORMAT, "%s: not an OpenCV YAML file (it must start with %%YAML:1.0)",
                          lab.c_str());
+  const char *why = nullptr;
+  if (size_t line = unsupported_line(buf, n, &why))
+    return hfc_error_set(HFC_EFORMAT, "%s:%zu: %s", lab.c_str(), line, why);
   hfc_cvyaml *y = nullptr;
   try {
     y = new hfc_cvyaml;

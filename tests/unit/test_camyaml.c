@@ -220,6 +220,13 @@ static void test_rejected(void **state) {
        "camera \"1\": R_1 is 2x1, not 3x1"},
       {NULL, NULL, "%YAML:1.0\n---\nR_1: [ 1, 2, 3 ]\n  bad: {\n",
        "calib/extri.yml: YAML parse error"},
+      /* OpenCV 4.6 loops forever on these (found by fuzz_camyaml): rejected before parsing */
+      {"---\n", "--- %YAML:1.0\n", NULL,
+       "calib/intri.yml:2: text after the document start '---' is not supported"},
+      {NULL, NULL, "%YAML:1.0\n--- %TAG:1\nT_1:\n  - 1\n",
+       "calib/extri.yml:2: text after the document start '---' is not supported"},
+      {"---\n", "---\n %YAML:1.0\n", NULL,
+       "calib/intri.yml:3: a directive ('%') is only supported on the first line"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     char *intri = cases[i].intri_find ? replaced(INTRI, cases[i].intri_find, cases[i].intri_repl)

@@ -133,6 +133,14 @@ static void test_parser_errors(void **state) {
       {"input c=3 h=8 w=8\n", "cfg: no layers"},
       {"input c=3 h=8 w=8\nbn momentum=2", "cfg:2: bn: momentum=2 is not in [0, 1]"},
       {"input c=3 h=8 w=8\nconv out=4 backend=dnnx", "cfg:2: conv backend 'dnnx'"},
+      /* sizes whose products overflow int or ask for terabytes (limits added with fuzz_nn_net) */
+      {"input c=1 h=1 w=1\nconv out=1 k=1048576 p=1048576",
+       "cfg:2: conv weight 1 x 1 x 1048576 x 1048576 exceeds the limit of 134217728 elements"},
+      {"input c=1 h=1 w=1\nconv out=1 k=1048576 d=1048576",
+       "smaller than the dilated kernel (1099510579201)"},
+      {"input c=1024 h=1024 w=1024\nlinear out=1",
+       "cfg:2: linear input of 1073741824 features exceeds the limit of 134217728"},
+      {"input f=65536\nlinear out=4096", "cfg:2: linear weight 4096 x 65536 exceeds the limit"},
   };
   for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     hfc_nn_net *net = (hfc_nn_net *)&net; /* must be reset to NULL on failure */

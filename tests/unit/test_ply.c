@@ -356,15 +356,12 @@ static void test_hostile_ascii(void **state) {
   hfc_mesh_free(m);
 }
 
-/* Elapsed seconds of a parse that must fail. */
-static double timed_fail(const void *buf, size_t n, const char *needle) {
+/* A parse that must fail with needle in the message and no mesh. (No time bound: the message
+ * itself shows that the lie was caught before allocating, see test_hostile_counts.) */
+static void expect_fail(const void *buf, size_t n, const char *needle) {
   hfc_mesh *m;
-  struct timespec a, b;
-  clock_gettime(CLOCK_MONOTONIC, &a);
   HFC_ASSERT_FAILS_WITH(hfc_ply_parse(buf, n, "x.ply", &m), needle);
-  clock_gettime(CLOCK_MONOTONIC, &b);
   assert_null(m);
-  return (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
 }
 
 static void test_hostile_counts(void **state) {
@@ -375,24 +372,20 @@ static void test_hostile_counts(void **state) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
       "property float x\nproperty float y\nproperty float z\nend_header\n"
       "0123456789ab";
-  double t = timed_fail(lie_bin, strlen(lie_bin),
-                        "x.ply: truncated: the header declares "
-                        "4000000000 vertex elements, which need at "
-                        "least 48000000000 bytes, but 12 bytes follow");
-  assert_true(t < 0.05);
+  expect_fail(lie_bin, strlen(lie_bin),
+              "x.ply: truncated: the header declares 4000000000 vertex elements, which need at "
+              "least 48000000000 bytes, but 12 bytes follow");
   const char *lie_ascii =
       "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\n"
       "property float y\nproperty float z\nend_header\n0 0 0\n";
-  t = timed_fail(lie_ascii, strlen(lie_ascii), "truncated: the header declares 4000000000 vertex");
-  assert_true(t < 0.05);
+  expect_fail(lie_ascii, strlen(lie_ascii), "truncated: the header declares 4000000000 vertex");
   /* More than 2^64 bytes of need (saturated) is still just truncated. */
   const char *huge =
       "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
       "property float y\nproperty float z\nelement face 9223372036854775807\n"
       "property list uint int vertex_indices\nproperty double d\nend_header\n"
       "0123456789ab";
-  t = timed_fail(huge, strlen(huge), "truncated: the header declares 9223372036854775807 face");
-  assert_true(t < 0.05);
+  expect_fail(huge, strlen(huge), "truncated: the header declares 9223372036854775807 face");
   /* A zero-property element of any count costs nothing. */
   hfc_mesh *m;
   const char *empty =
@@ -412,7 +405,7 @@ static void test_hostile_counts(void **state) {
   put(&lst, lh, strlen(lh));
   put_be(&lst, 20, 1);
   for (int i = 0; i < 24; i++) put_be(&lst, 0, 1);
-  timed_fail(lst.b, lst.n, "x.ply: truncated: vertex 0 of 2 is incomplete");
+  expect_fail(lst.b, lst.n, "x.ply: truncated: vertex 0 of 2 is incomplete");
 
   /* A list count beyond the remaining bytes (uint count 4e9) and a negative int count. */
   bytes o = {.n = 0};
@@ -426,25 +419,23 @@ static void test_hostile_counts(void **state) {
   size_t at = o.n;
   int32_t body[4] = {-1, 0, 1, 2};
   put(&o, body, sizeof body);
-  t = timed_fail(o.b, o.n, "x.ply: face 0 has a negative vertex_indices count (-1)");
-  assert_true(t < 0.05);
+  expect_fail(o.b, o.n, "x.ply: face 0 has a negative vertex_indices count (-1)");
   int32_t big = 1000000000;
   memcpy(o.b + at, &big, 4);
-  t = timed_fail(o.b, o.n, "x.ply: truncated: face 0 of 1 is incomplete");
-  assert_true(t < 0.05);
+  expect_fail(o.b, o.n, "x.ply: truncated: face 0 of 1 is incomplete");
   int32_t ok = 3;
   memcpy(o.b + at, &ok, 4);
   HFC_ASSERT_OK(hfc_ply_parse(o.b, o.n, "x.ply", &m));
   hfc_mesh_free(m);
   int32_t bad_index = 3;
   memcpy(o.b + at + 12, &bad_index, 4);
-  timed_fail(o.b, o.n, "x.ply: face 0 has vertex index 3 out of range (3 vertices)");
+  expect_fail(o.b, o.n, "x.ply: face 0 has vertex index 3 out of range (3 vertices)");
   /* NaN in binary data. */
   ok = 2;
   memcpy(o.b + at + 12, &ok, 4);
   float nan = NAN;
   memcpy(o.b + strlen(hdr) + 16, &nan, 4);
-  timed_fail(o.b, o.n, "x.ply: vertex 1 has a non-finite coordinate");
+  expect_fail(o.b, o.n, "x.ply: vertex 1 has a non-finite coordinate");
 }
 
 static void test_meshio(void **state) {
@@ -493,7 +484,8 @@ static void test_meshio(void **state) {
 
 static void test_speed(void **state) {
   (void)state;
-  /* 250,000 points with normals and colours: binary write + read, ascii write + read. */
+  /* 250,000 points with normals and colours: binary write + read, ascii write + read, with the
+   * times printed for information only (tests assert no time bounds). */
   size_t nv = 250000;
   hfc_mesh *m;
   HFC_ASSERT_OK(hfc_mesh_create(nv, 0, 0, HFC_MESH_NORMALS | HFC_MESH_COLORS, &m));
@@ -525,7 +517,6 @@ static void test_speed(void **state) {
 #define SEC(x, y) ((double)(y.tv_sec - x.tv_sec) + 1e-9 * (double)(y.tv_nsec - x.tv_nsec))
   print_message("250k points: binary write %.3f s, read %.3f s; ascii write %.3f s, read %.3f s\n",
                 SEC(a, b), SEC(b, c), SEC(c, d), SEC(d, e));
-  assert_true(SEC(b, c) < 1.0); /* generous: shared 2-core machine, sanitizer builds */
   unlink(bin);
   unlink(asc);
   hfc_mesh_free(m);
