@@ -2,6 +2,7 @@
 // errors, failed assertions inside FileNode), std::bad_alloc and anything else.
 #include "shim/hfc_cvyaml_shim.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -83,29 +84,55 @@ bool node_number(const cv::FileNode &n, double *v) {
   return false;
 }
 
-// Line number (1-based) of the first line OpenCV 4.6's YAML parser may loop forever on, else 0
-// (found by tests/fuzz/fuzz_camyaml.c): a directive ('%' first on a line) anywhere but line 1, or
-// any text after a document start "---" other than a comment, each followed by a block
-// sequence ("---\n %YAML:1.0\nk:\n  - 1", "--- %TAG:1\n..."). No file OpenCV or EasyMocap
-// writes has either.
+// OpenCV 4.6's YAML parser loops forever on some malformed layouts (found by
+// tests/fuzz/fuzz_camyaml.c: "---L:0\ns:\n-", "---\n %YAML:1.0\nk:\n  - 1", " s:0\n) --\ni"),
+// so before parsing, the layout is held to what OpenCV and EasyMocap write: after the %YAML
+// line, every line that is not blank or a comment is a document marker ("---" or "..." alone),
+// a top-level key at column 0 ("name:" with name [A-Za-z_][A-Za-z0-9_-]*, then anything), or an
+// indented continuation of the key above; a directive ('%') only on the first line.
+// Returns the 1-based number of the first line breaking this, else 0, with *why set.
+bool blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
 size_t unsupported_line(const char *buf, size_t n, const char **why) {
   size_t line = 1;
+  bool have_key = false;
   for (size_t i = 0; i < n; line++) {
     const char *nl = static_cast<const char *>(std::memchr(buf + i, '\n', n - i));
     size_t e = nl ? static_cast<size_t>(nl - buf) : n;
     size_t k = i;
-    while (k < e && (buf[k] == ' ' || buf[k] == '\t' || buf[k] == '\r')) k++;
-    if (line > 1 && k < e && buf[k] == '%') {
+    while (k < e && blank(buf[k])) k++;
+    if (line == 1 || k == e || buf[k] == '#') {
+      i = e + 1;
+      continue;
+    }
+    if (buf[k] == '%') {
       *why = "a directive ('%') is only supported on the first line";
       return line;
     }
-    if (e - i >= 3 && std::memcmp(buf + i, "---", 3) == 0) {
-      k = i + 3;
-      while (k < e && (buf[k] == ' ' || buf[k] == '\t' || buf[k] == '\r')) k++;
-      if (k < e && (buf[k] != '#' || k == i + 3)) {
-        *why = "text after the document start '---' is not supported";
+    if (k > i) {
+      if (!have_key) {
+        *why = "an indented line before the first top-level key";
         return line;
       }
+    } else if (e - i >= 3 && (std::memcmp(buf + i, "---", 3) == 0 ||
+                              std::memcmp(buf + i, "...", 3) == 0)) {
+      k = i + 3;
+      while (k < e && blank(buf[k])) k++;
+      if (k < e && (buf[k] != '#' || k == i + 3)) {
+        *why = "text after a document marker ('---' or '...') is not supported";
+        return line;
+      }
+    } else {
+      k = i;
+      if (std::isalpha(static_cast<unsigned char>(buf[k])) || buf[k] == '_')
+        while (k < e && (std::isalnum(static_cast<unsigned char>(buf[k])) || buf[k] == '_' ||
+                         buf[k] == '-'))
+          k++;
+      if (k == i || k == e || buf[k] != ':') {
+        *why = "expected a top-level key ('name:') at the start of the line";
+        return line;
+      }
+      have_key = true;
     }
     i = e + 1;
   }

@@ -1,7 +1,7 @@
 /* libFuzzer target for the EasyMocap camera files (intri.yml / extri.yml through the OpenCV
  * FileStorage shim). The input is intri.yml, optionally followed by a NUL byte and extri.yml.
  * Every accepted set must pass hfc_camyaml_check, and must serialize to documents that parse
- * back to the same names, image sizes, intrinsics (bit-identical: OpenCV writes %.16e) and poses
+ * back to the same names, image sizes, exactly equal intrinsics (OpenCV writes %.16e) and poses
  * (within 1e-9: R_ is re-derived from the matrix on writing). */
 #include <math.h>
 #include <stdint.h>
@@ -31,7 +31,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   for (size_t i = 0; i < s->n_cameras; i++) {
     const hfc_camyaml_camera *a = &s->cameras[i], *b = &g->cameras[i];
     if (strcmp(a->name, b->name) != 0 || a->width != b->width || a->height != b->height) abort();
-    if (memcmp(&a->K, &b->K, sizeof a->K) != 0) abort();
+    /* == rather than memcmp: a -0 coefficient may come back as +0 */
+    if (a->K.fx != b->K.fx || a->K.fy != b->K.fy || a->K.cx != b->K.cx || a->K.cy != b->K.cy)
+      abort();
+    for (int k = 0; k < 5; k++)
+      if (a->K.dist[k] != b->K.dist[k]) abort();
     if (a->has_pose != b->has_pose) abort();
     if (a->has_pose)
       for (int k = 0; k < 9; k++)

@@ -222,11 +222,16 @@ static void test_rejected(void **state) {
        "calib/extri.yml: YAML parse error"},
       /* OpenCV 4.6 loops forever on these (found by fuzz_camyaml): rejected before parsing */
       {"---\n", "--- %YAML:1.0\n", NULL,
-       "calib/intri.yml:2: text after the document start '---' is not supported"},
+       "calib/intri.yml:2: text after a document marker ('---' or '...') is not supported"},
       {NULL, NULL, "%YAML:1.0\n--- %TAG:1\nT_1:\n  - 1\n",
-       "calib/extri.yml:2: text after the document start '---' is not supported"},
+       "calib/extri.yml:2: text after a document marker"},
       {"---\n", "---\n %YAML:1.0\n", NULL,
        "calib/intri.yml:3: a directive ('%') is only supported on the first line"},
+      {"---\n", "---L:0\ns:\n-\n", NULL, "calib/intri.yml:2: text after a document marker"},
+      {NULL, NULL, "%YAML:1.\n s:0\n) --\ni",
+       "calib/extri.yml:2: an indented line before the first top-level key"},
+      {NULL, NULL, "%YAML:1.0\ns: 0\n) --\ni",
+       "calib/extri.yml:3: expected a top-level key ('name:') at the start of the line"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     char *intri = cases[i].intri_find ? replaced(INTRI, cases[i].intri_find, cases[i].intri_repl)
