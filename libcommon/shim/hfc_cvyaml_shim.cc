@@ -114,8 +114,8 @@ size_t unsupported_line(const char *buf, size_t n, const char **why) {
         *why = "an indented line before the first top-level key";
         return line;
       }
-    } else if (e - i >= 3 && (std::memcmp(buf + i, "---", 3) == 0 ||
-                              std::memcmp(buf + i, "...", 3) == 0)) {
+    } else if (e - i >= 3 &&
+               (std::memcmp(buf + i, "---", 3) == 0 || std::memcmp(buf + i, "...", 3) == 0)) {
       k = i + 3;
       while (k < e && blank(buf[k])) k++;
       if (k < e && (buf[k] != '#' || k == i + 3)) {
@@ -125,8 +125,8 @@ size_t unsupported_line(const char *buf, size_t n, const char **why) {
     } else {
       k = i;
       if (std::isalpha(static_cast<unsigned char>(buf[k])) || buf[k] == '_')
-        while (k < e && (std::isalnum(static_cast<unsigned char>(buf[k])) || buf[k] == '_' ||
-                         buf[k] == '-'))
+        while (k < e &&
+               (std::isalnum(static_cast<unsigned char>(buf[k])) || buf[k] == '_' || buf[k] == '-'))
           k++;
       if (k == i || k == e || buf[k] != ':') {
         *why = "expected a top-level key ('name:') at the start of the line";

@@ -22,8 +22,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   size_t n = size + 8;
   /* IHDR: length(4) "IHDR"(4) width(4) height(4) right after the signature */
   if (n >= 24 && memcmp(buf + 12, "IHDR", 4) == 0) {
-    uint32_t w = (uint32_t)buf[16] << 24 | (uint32_t)buf[17] << 16 | (uint32_t)buf[18] << 8 | buf[19];
-    uint32_t h = (uint32_t)buf[20] << 24 | (uint32_t)buf[21] << 16 | (uint32_t)buf[22] << 8 | buf[23];
+    uint32_t w =
+        (uint32_t)buf[16] << 24 | (uint32_t)buf[17] << 16 | (uint32_t)buf[18] << 8 | buf[19];
+    uint32_t h =
+        (uint32_t)buf[20] << 24 | (uint32_t)buf[21] << 16 | (uint32_t)buf[22] << 8 | buf[23];
     if ((uint64_t)w * h > 1024 * 1024) {
       free(buf);
       return 0;

@@ -1,6 +1,7 @@
 /* libFuzzer target for the SH lighting file parser: every accepted file must have unique camera
  * ids and finite coefficients, and must serialize to text that parses back to the same ids and
- * bit-identical coefficients (%.17g round-trips doubles), and serializes again to the same bytes. */
+ * bit-identical coefficients (%.17g round-trips doubles), and serializes again to the same bytes.
+ */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
