@@ -19,22 +19,9 @@
 #include "character/hfc_makehuman.h"
 #include "character/hfc_retarget.h"
 #include "hfc_test.h"
+#include "hfc_test_clips.h"
 
-static const char *CLIPS[] = {
-    "cmu_mocap/cmu_02_03_run_jog_iclone_rig.bvh",
-    "cmu_mocap/cmu_05_11_dance_pirouette.bvh",
-    "cmu_mocap/cmu_12_03_walk.bvh",
-    "cmu_mocap/cmu_131_03_start_hop_stop.bvh",
-    "cmu_mocap/cmu_141_16_wave_hello.bvh",
-    "cmu_mocap/cmu_14_14_jumping_jacks_subset_30fps.bvh",
-    "cmu_mocap/cmu_16_11_walk_veer_left.bvh",
-    "animated_drawings_fair1_mocap/fair1_dab.bvh",
-    "animated_drawings_fair1_mocap/fair1_jumping.bvh",
-    "animated_drawings_fair1_mocap/fair1_wave_hello.bvh",
-    "makehuman_poses_cc0/fight01.bvh",
-    "makehuman_poses_cc0/sit01.bvh",
-    "makehuman_poses_cc0/standing01.bvh",
-};
+#define CLIPS HFC_TEST_BVH_CLIPS
 #define N_CLIPS (sizeof CLIPS / sizeof CLIPS[0])
 /* The first frames of each clip: enough to cover every kind of motion, and keeps the test short. */
 #define MAX_FRAMES 240

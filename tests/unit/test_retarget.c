@@ -6,6 +6,7 @@
  * Target skeletons come from the MakeHuman loader (hfc_makehuman.h) and joint positions from the
  * library FK (hfc_fk.h). */
 #include "hfc_test.h"
+#include "hfc_test_clips.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -59,21 +60,7 @@ static void skel_clear(hfc_skeleton *s) {
   hfc_skeleton_clear(s);
 }
 
-static const char *all_clips[] = {
-    "cmu_mocap/cmu_02_03_run_jog_iclone_rig.bvh",
-    "cmu_mocap/cmu_05_11_dance_pirouette.bvh",
-    "cmu_mocap/cmu_12_03_walk.bvh",
-    "cmu_mocap/cmu_131_03_start_hop_stop.bvh",
-    "cmu_mocap/cmu_141_16_wave_hello.bvh",
-    "cmu_mocap/cmu_14_14_jumping_jacks_subset_30fps.bvh",
-    "cmu_mocap/cmu_16_11_walk_veer_left.bvh",
-    "animated_drawings_fair1_mocap/fair1_dab.bvh",
-    "animated_drawings_fair1_mocap/fair1_jumping.bvh",
-    "animated_drawings_fair1_mocap/fair1_wave_hello.bvh",
-    "makehuman_poses_cc0/fight01.bvh",
-    "makehuman_poses_cc0/sit01.bvh",
-    "makehuman_poses_cc0/standing01.bvh",
-};
+#define all_clips HFC_TEST_BVH_CLIPS
 static const int all_styles[] = {
     HFC_STYLE_ICLONE,        HFC_STYLE_DAZ,        HFC_STYLE_MOTIONBUILDER, HFC_STYLE_CMU_3DSMAX,
     HFC_STYLE_MOTIONBUILDER, HFC_STYLE_CMU_3DSMAX, HFC_STYLE_MOTIONBUILDER, HFC_STYLE_OPTITRACK,
