@@ -24,6 +24,7 @@
 #include "core/hfc_error.h"
 #include "core/hfc_file.h"
 #include "geom/hfc_mesh.h"
+#include "io/hfc_json.h"
 #include "io/hfc_obj.h"
 #include "io/hfc_textscan.h"
 
@@ -120,30 +121,13 @@ static const char *json_type(const cJSON *j) {
 /* cJSON gives only an end position; a text that ends inside an open string, object or array
  * is reported as truncated, anything else as a syntax error at a line. */
 static int json_syntax_error(const char *label, const char *buf, size_t n, const char *err) {
-  int depth = 0, in_str = 0, esc = 0;
-  for (size_t i = 0; i < n; i++) {
-    char c = buf[i];
-    if (in_str) {
-      if (esc)
-        esc = 0;
-      else if (c == '\\')
-        esc = 1;
-      else if (c == '"')
-        in_str = 0;
-    } else if (c == '"') {
-      in_str = 1;
-    } else if (c == '{' || c == '[') {
-      depth++;
-    } else if (c == '}' || c == ']') {
-      depth--;
-    }
-  }
+  int inside = hfc_json_ends_inside_value(buf, n);
   size_t pos = err && err >= buf && err <= buf + n ? (size_t)(err - buf) : 0;
   size_t last = n;
   while (last > 0 && (buf[last - 1] == ' ' || buf[last - 1] == '\n' || buf[last - 1] == '\r' ||
                       buf[last - 1] == '\t'))
     last--;
-  if (in_str || (depth > 0 && pos + 1 >= last))
+  if (inside == 2 || (inside == 1 && pos + 1 >= last))
     return hfc_error_set(HFC_EFORMAT, "%s: truncated JSON (ends inside a value)", label);
   int line = 1;
   for (size_t i = 0; i < pos && i < n; i++) line += buf[i] == '\n';

@@ -13,6 +13,7 @@
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
 #include "core/hfc_file.h"
+#include "io/hfc_json.h"
 
 /* ---------------------------------------------------------------------------------------------
  * Joint names */
@@ -250,38 +251,12 @@ static void line_col(const char *s, size_t pos, int *line, int *col) {
   }
 }
 
-/* cJSON reports only a position (clamped to the last byte), so "truncated" is told apart from a
- * syntax error by scanning the brackets: 2 when the text ends inside a string, 1 inside an open
- * object or array, 0 otherwise. */
-static int ends_inside_value(const char *s, size_t n) {
-  int depth = 0, in_str = 0, esc = 0;
-  for (size_t i = 0; i < n; i++) {
-    char c = s[i];
-    if (in_str) {
-      if (esc)
-        esc = 0;
-      else if (c == '\\')
-        esc = 1;
-      else if (c == '"')
-        in_str = 0;
-      continue;
-    }
-    if (c == '"')
-      in_str = 1;
-    else if (c == '{' || c == '[')
-      depth++;
-    else if ((c == '}' || c == ']') && --depth < 0)
-      return 0;
-  }
-  return in_str ? 2 : depth > 0;
-}
-
 static int syntax_error(const char *label, const char *buf, size_t n, const char *err) {
   size_t pos = err && err >= buf && err <= buf + n ? (size_t)(err - buf) : 0;
   size_t last = n;
   while (last > 0 && is_ws(buf[last - 1])) last--;
   int line, col;
-  int inside = ends_inside_value(buf, n);
+  int inside = hfc_json_ends_inside_value(buf, n);
   if (inside == 2 || (inside == 1 && pos + 1 >= last)) {
     line_col(buf, last, &line, &col);
     return hfc_error_set(HFC_EFORMAT,
