@@ -1,7 +1,7 @@
 # libcommon: every algorithm lives here. Areas are folders; each module is hfc_<name>.{h,c}.
 # Sources are globbed per area so that a new module needs no edit here; CONFIGURE_DEPENDS
 # makes the build notice added files.
-set(HFC_AREAS core image io geom character render nn synth)
+set(HFC_AREAS core image io geom character render nn synth calib recon rig)
 set(_srcs "")
 foreach(area ${HFC_AREAS})
   file(GLOB _area_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.c")
@@ -45,3 +45,28 @@ if(MPI_C_FOUND)
   set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/nn/hfc_nn_dist.c APPEND PROPERTY
     COMPILE_DEFINITIONS HFC_HAVE_MPI=1)
 endif()
+
+# Calibration bundle adjustment (shim/hfc_ceres_*.cc), point-cloud filtering and Poisson surface
+# reconstruction (shim/hfc_pcl_*.cc), kd-trees through FLANN's C API (recon/), and the sparse
+# Cholesky of the bone-heat weights (rig/, CHOLMOD). Only the needed PCL components are asked for:
+# the full set drags in VTK.
+find_package(Ceres REQUIRED)
+target_link_libraries(hfc_common PRIVATE Ceres::ceres)
+find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree search filters features surface)
+target_include_directories(hfc_common PRIVATE ${PCL_INCLUDE_DIRS})
+# PCL_LIBRARIES also lists VTK's and Qt's targets (for PCL's viewers); the PCL libraries bring
+# their own run-time dependencies, so only they are linked.
+set(HFC_PCL_LIBS ${PCL_LIBRARIES})
+list(FILTER HFC_PCL_LIBS INCLUDE REGEX "^pcl_|^Boost::|^FLANN::")
+target_link_libraries(hfc_common PRIVATE ${HFC_PCL_LIBS})
+target_compile_definitions(hfc_common PRIVATE ${PCL_DEFINITIONS})
+find_path(HFC_FLANN_INCLUDE_DIR flann/flann.h REQUIRED)
+find_library(HFC_FLANN_LIBRARY flann REQUIRED)
+target_include_directories(hfc_common PRIVATE ${HFC_FLANN_INCLUDE_DIR})
+target_link_libraries(hfc_common PRIVATE ${HFC_FLANN_LIBRARY})
+find_path(HFC_CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(HFC_CHOLMOD_LIBRARY cholmod REQUIRED)
+target_include_directories(hfc_common PRIVATE ${HFC_CHOLMOD_INCLUDE_DIR})
+target_link_libraries(hfc_common PRIVATE ${HFC_CHOLMOD_LIBRARY})
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+target_link_libraries(hfc_common PRIVATE Eigen3::Eigen)

@@ -1,0 +1,15 @@
+# The calibration tools. hfc-calib is one executable: calib/hfc-calib.c holds the command table
+# and each command's thin main is calib/calib_<command>.c. Any other calib/hfc-*.c (hfc-undistort)
+# is an executable of its own. The algorithms live in libcommon/calib.
+file(GLOB _calib_cmds CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/calib_*.c")
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/hfc-calib.c")
+  hfc_add_tool(hfc-calib "${CMAKE_CURRENT_SOURCE_DIR}/hfc-calib.c" ${_calib_cmds})
+  target_include_directories(hfc-calib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+file(GLOB _calib_tools CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/hfc-*.c")
+foreach(src ${_calib_tools})
+  get_filename_component(name ${src} NAME_WE)
+  if(NOT name STREQUAL "hfc-calib")
+    hfc_add_tool(${name} ${src})
+  endif()
+endforeach()
