@@ -13,10 +13,24 @@ foreach(src ${_unit})
   hfc_add_unit_test(${name} ${src})
 endforeach()
 
+# One shared 8-camera 512x512 synthetic studio (the full preset's cameras; 2 performance frames,
+# 3 scan frames, 16 frames per board sequence; about 30 s), rendered once per test run for the
+# calibration, reconstruction and rigging tests: a CLI test named test_*_studio8.sh requires it
+# and finds it in $HFC_STUDIO8.
+set(HFC_STUDIO8 "${CMAKE_BINARY_DIR}/tests/tmp/studio8")
+add_test(NAME fixture.studio8
+  COMMAND ${CMAKE_COMMAND} -E env HFC_DATA_DIR=${HFC_DATA_DIR}
+          $<TARGET_FILE:hfc-synth> --preset full --cameras 8 --frames 2 --quiet -o ${HFC_STUDIO8})
+set_tests_properties(fixture.studio8 PROPERTIES FIXTURES_SETUP studio8 LABELS "cli")
+
 file(GLOB _cli CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh")
 foreach(src ${_cli})
   get_filename_component(name ${src} NAME_WE)
   hfc_add_cli_test(${name} ${src})
+  if(name MATCHES "_studio8$")
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED studio8)
+    set_property(TEST cli.${name} APPEND PROPERTY ENVIRONMENT "HFC_STUDIO8=${HFC_STUDIO8}")
+  endif()
 endforeach()
 
 if(HFC_ENABLE_FUZZ)
