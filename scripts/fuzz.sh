@@ -6,7 +6,8 @@
 # SECONDS per target (default 15). TARGETs default to every tests/fuzz/fuzz_*.c; the corpus of
 # fuzz_<name> is tests/fuzz/corpus/<name>/ (copied, so the checked-in seeds never change).
 # Environment: HFC_FUZZ_BUILD_DIR (default build-fuzz, relative to the repository root),
-# HFC_FUZZ_JOBS (build parallelism, default 2).
+# HFC_FUZZ_JOBS (build parallelism, default 2), HFC_FUZZ_SEED (libFuzzer's -seed; default 0 = a
+# random seed each run; CI fixes it so that a run is repeatable up to how far it gets in time).
 # Prints one line per target and "N passed, M failed"; exits 1 if any target found a crash,
 # a leak, a sanitizer report or a timeout (the reproducer is kept under
 # $HFC_FUZZ_BUILD_DIR/fuzz-artifacts/<target>/), 2 on a usage error.
@@ -85,7 +86,7 @@ for t in "${targets[@]}"; do
   fi
   touch "$work/$t.start"
   # -timeout: one input running 10 s is a bug too; the outer timeout only guards a wedged run.
-  timeout -k 10 $((secs + 120)) "$exe" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+  timeout -k 10 $((secs + 120)) "$exe" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -seed="${HFC_FUZZ_SEED:-0}" \
     -print_final_stats=1 -artifact_prefix="$artifacts/" "$corpus" >"$log" 2>&1
   rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

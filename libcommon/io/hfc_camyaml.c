@@ -1,4 +1,5 @@
-/* EasyMocap intri.yml / extri.yml through shim/hfc_cvyaml_shim, and COLMAP conversion. */
+/* EasyMocap intri.yml / extri.yml (read with io/hfc_cvyaml, written with shim/hfc_cvyaml_shim),
+ * and COLMAP conversion. */
 #include "io/hfc_camyaml.h"
 
 #include <inttypes.h>
@@ -12,6 +13,7 @@
 #include "core/hfc_error.h"
 #include "core/hfc_file.h"
 #include "core/hfc_path.h"
+#include "io/hfc_cvyaml.h"
 #include "shim/hfc_cvyaml_shim.h"
 
 #define MAX_YAML_BYTES ((size_t)64 << 20)

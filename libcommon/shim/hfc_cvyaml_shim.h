@@ -1,8 +1,8 @@
-/* OpenCV FileStorage YAML ("%YAML:1.0", !!opencv-matrix) behind a C interface.
- * The C++ lives in hfc_cvyaml_shim.cc; every OpenCV exception becomes a status with one message
- * naming the label ("calib/intri.yml: YAML parse error at line 3: Incorrect indentation").
- * Only what the camera formats need: top-level keys holding matrices, integers and string
- * lists. Files are read from memory so that the caller controls file access and size. */
+/* Writing OpenCV FileStorage YAML ("%YAML:1.0", !!opencv-matrix) behind a C interface, so that
+ * the files are byte for byte what OpenCV writes. The C++ lives in hfc_cvyaml_shim.cc; every
+ * OpenCV exception becomes a status with one message naming the label. Only what the camera
+ * formats need: top-level keys holding matrices, integers and string lists, into memory.
+ * Reading is io/hfc_cvyaml.h (our own parser of the same subset). */
 #ifndef HFC_CVYAML_SHIM_H
 #define HFC_CVYAML_SHIM_H
 
@@ -13,29 +13,7 @@
 extern "C" {
 #endif
 
-typedef struct hfc_cvyaml hfc_cvyaml;               /* a parsed document */
 typedef struct hfc_cvyaml_writer hfc_cvyaml_writer; /* a document being written */
-
-/* Parses buf (n bytes; need not be NUL-terminated) as OpenCV YAML. The text must start with
- * "%YAML" (OpenCV cannot read YAML without its header) and the top level must be a map.
- * label names the source in messages and is copied. *out: caller frees with hfc_cvyaml_free. */
-int hfc_cvyaml_parse(const char *buf, size_t n, const char *label, hfc_cvyaml **out);
-void hfc_cvyaml_free(hfc_cvyaml *y);
-
-/* 1 when the top-level key exists with a non-null value, else 0. */
-int hfc_cvyaml_has(const hfc_cvyaml *y, const char *key);
-
-/* Reads an opencv-matrix (a map with rows, cols, dt and data) of at most max_elems elements
- * into data, row-major, as doubles. Elements must be finite. HFC_ENOENT when the key is absent,
- * HFC_EFORMAT when it is not such a matrix; messages name the label and the key. */
-int hfc_cvyaml_get_matrix(const hfc_cvyaml *y, const char *key, int max_elems, double *data,
-                          int *rows, int *cols);
-/* Reads an integer (an integral real is accepted). */
-int hfc_cvyaml_get_int(const hfc_cvyaml *y, const char *key, int64_t *out);
-/* Reads a sequence of strings (integer elements are turned into their decimal text).
- * *items: caller frees with hfc_cvyaml_free_strings(*items, *n). */
-int hfc_cvyaml_get_strings(const hfc_cvyaml *y, const char *key, char ***items, size_t *n);
-void hfc_cvyaml_free_strings(char **items, size_t n);
 
 /* A writer into memory. Keys must match [A-Za-z_][A-Za-z0-9_-]* (OpenCV's rule, minus spaces).
  * *out: caller frees with hfc_cvyaml_writer_free, or passes it to hfc_cvyaml_writer_finish. */

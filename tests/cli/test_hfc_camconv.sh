@@ -99,7 +99,7 @@ rm "$T/ybad/extri.yml"
 expect_fail 'ybad/extri.yml: no such file$' "$C" "$T/ybad" "$T/out1"
 printf '%%YAML:1.0\nnames: [ a\n' >"$T/ybad/intri.yml"
 touch "$T/ybad/extri.yml"
-expect_fail 'ybad/intri.yml: YAML parse error' "$C" "$T/ybad" "$T/out1"
+expect_fail "ybad/intri.yml:2: the list opened here is not closed with ']'" "$C" "$T/ybad" "$T/out1"
 assert_no_file "$T/out1"
 
 # An existing output survives a failed run, and no temp file is left.

@@ -10,6 +10,7 @@
 #include "core/hfc_path.h"
 #include "io/hfc_camyaml.h"
 #include "io/hfc_colmap.h"
+#include "io/hfc_cvyaml.h"
 #include "shim/hfc_cvyaml_shim.h"
 
 static double maxdiff(const double *a, const double *b, int n) {
@@ -196,7 +197,7 @@ static void test_rejected(void **state) {
       {"H_cam_b: 480\n", "", NULL, "camera \"cam_b\": W_cam_b without H_cam_b"},
       {"H_cam_b: 480\n", "H_cam_b: 480.5\n", NULL, "H_cam_b is not an integer"},
       {"K_1: !!opencv-matrix\n  rows: 3", "K_1: !!opencv-matrix\n rows: 3", NULL,
-       "calib/intri.yml: YAML parse error at line"},
+       "calib/intri.yml:8: unexpected indentation"},
       {"%YAML:1.0\n", "", NULL,
        "calib/intri.yml: not an OpenCV YAML file (it must start with %YAML:1.0)"},
       {"K_1: !!opencv-matrix", "K_1: [1, 2]\nX: !!opencv-matrix", NULL,
@@ -219,17 +220,17 @@ static void test_rejected(void **state) {
        "T_1: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [1., 2., 3.]\n",
        "camera \"1\": R_1 is 2x1, not 3x1"},
       {NULL, NULL, "%YAML:1.0\n---\nR_1: [ 1, 2, 3 ]\n  bad: {\n",
-       "calib/extri.yml: YAML parse error"},
-      /* OpenCV 4.6 loops forever on these (found by fuzz_camyaml): rejected before parsing */
+       "calib/extri.yml:4: an indented line where a top-level key"},
+      /* OpenCV 4.6 loops forever on these (found by fuzz_camyaml); our reader refuses them */
       {"---\n", "--- %YAML:1.0\n", NULL,
        "calib/intri.yml:2: text after a document marker ('---' or '...') is not supported"},
       {NULL, NULL, "%YAML:1.0\n--- %TAG:1\nT_1:\n  - 1\n",
        "calib/extri.yml:2: text after a document marker"},
       {"---\n", "---\n %YAML:1.0\n", NULL,
-       "calib/intri.yml:3: a directive ('%') is only supported on the first line"},
+       "calib/intri.yml:3: an indented line where a top-level key"},
       {"---\n", "---L:0\ns:\n-\n", NULL, "calib/intri.yml:2: text after a document marker"},
       {NULL, NULL, "%YAML:1.\n s:0\n) --\ni",
-       "calib/extri.yml:2: an indented line before the first top-level key"},
+       "calib/extri.yml:2: an indented line where a top-level key"},
       {NULL, NULL, "%YAML:1.0\ns: 0\n) --\ni",
        "calib/extri.yml:3: expected a top-level key ('name:') at the start of the line"},
   };
