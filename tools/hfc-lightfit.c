@@ -18,7 +18,7 @@
 #include "core/hfc_path.h"
 #include "geom/hfc_camera.h"
 #include "geom/hfc_mesh.h"
-#include "io/hfc_colmap.h"
+#include "io/hfc_studio.h"
 #include "io/hfc_image_io.h"
 #include "io/hfc_meshio.h"
 #include "render/hfc_lightfit.h"
@@ -36,7 +36,7 @@ static struct cmdline {
 
 static const hfc_opt OPTS[] = {
     {"studio", 0, HFC_OPT_STRING, &cmd.studio, "DIR",
-     "studio folder: DIR/calib (COLMAP text or binary model, image NAME = camXX) and "
+     "studio folder: DIR/calib (COLMAP text or binary model, image NAME = camXX/..., or EasyMocap intri/extri.yml) and "
      "DIR/images/camXX/NNNNNN.png; required",
      NULL, 0, 0},
     {"masks", 0, HFC_OPT_STRING, &cmd.masks, "SUBDIR",
@@ -155,16 +155,6 @@ fail:
   return rc;
 }
 
-/* The studio camera folder of a calib image NAME: "cam03", "cam03.png" or "cam03/x.png". */
-static void cam_folder(const char *name, char *buf, size_t cap) {
-  size_t i = 0;
-  while (name[i] && name[i] != '/' && name[i] != '.' && i + 1 < cap) {
-    buf[i] = name[i];
-    i++;
-  }
-  buf[i] = '\0';
-}
-
 /* rel inside the studio folder, or rel itself when absolute. */
 static int studio_path(char *buf, size_t cap, const char *rel) {
   if (rel[0] == '/') {
@@ -262,7 +252,7 @@ int main(int argc, char **argv) {
     free(frames);
     return hfc_cli_exit(&TOOL, HFC_EINVAL);
   }
-  hfc_colmap_model *model = NULL;
+  hfc_studio *studio = NULL;
   view *views = NULL;
   size_t n_views = 0;
   hfc_raster *r = NULL;
@@ -282,42 +272,20 @@ int main(int argc, char **argv) {
   hfc_image *img = NULL, *mask = NULL;
   hfc_sh_lighting *light = NULL, *truth = NULL;
   char path[4096], mpath[4096], tmp[4096];
-  HFC_CHECK_GOTO(rc, hfc_path_join(path, sizeof path, cmd.studio, "calib"), out);
-  HFC_CHECK_GOTO(rc, hfc_colmap_read(path, &model), out);
-  if (model->n_images == 0) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no images in the model", path);
-  HFC_NEW_ZEROED(views, model->n_images);
+  HFC_CHECK_GOTO(rc, hfc_studio_open(cmd.studio, &studio), out);
+  HFC_NEW_ZEROED(views, studio->n_cameras);
   if (!views) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
-  for (size_t i = 0; i < model->n_images; i++) {
-    const hfc_colmap_image *im = &model->images[i];
+  for (size_t i = 0; i < studio->n_cameras; i++) {
+    const hfc_studio_camera *c = &studio->cameras[i];
     view *v = &views[n_views];
-    char folder[256];
-    cam_folder(im->name, folder, sizeof folder);
-    int seen = 0;
-    for (size_t j = 0; j < n_views && !seen; j++)
-      if (views[j].camera_id == im->camera_id) {
-        /* One studio camera, many frames: every image of a camera_id lives in its folder. */
-        if (strcmp(views[j].folder, folder) != 0)
-          HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
-                        "%s: images %s and %s share camera_id %u but not a camera folder", path,
-                        views[j].folder, im->name, im->camera_id);
-        seen = 1;
-      }
-    if (seen) continue;
-    long ci = hfc_colmap_find_camera(model, im->camera_id);
-    const hfc_camera *cam = &model->cameras[ci].cam;
-    hfc_intrinsics K;
-    double R[9];
-    snprintf(tmp, sizeof tmp, "%s: camera %u", path, im->camera_id);
-    HFC_CHECK_GOTO(rc, hfc_camera_get_intrinsics(cam, tmp, &K), out);
-    hfc_rot_quat_to_matrix(im->qvec, R);
-    HFC_CHECK_GOTO(rc, hfc_raster_camera_from_intrinsics(&K, R, im->tvec,
+    snprintf(tmp, sizeof tmp, "%s/calib: camera %u (%s)", cmd.studio, c->camera_id, c->name);
+    HFC_CHECK_GOTO(rc, hfc_raster_camera_from_intrinsics(&c->K, c->R, c->t,
                                                          HFC_RASTER_ZNEAR_DEFAULT, tmp, &v->cam),
                    out);
-    v->camera_id = im->camera_id;
-    v->width = cam->width;
-    v->height = cam->height;
-    cam_folder(im->name, v->folder, sizeof v->folder);
-    if (!v->folder[0]) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: image name '%s' names no camera folder", path, im->name);
+    v->camera_id = c->camera_id;
+    v->width = c->width;
+    v->height = c->height;
+    snprintf(v->folder, sizeof v->folder, "%s", c->name);
     HFC_CHECK_GOTO(rc, hfc_lightfit_create(&v->fit), out);
     n_views++;
   }
@@ -470,7 +438,7 @@ out:
     for (size_t i = 0; i < n_views; i++) hfc_lightfit_free(views[i].fit);
   free(views);
   free(frames);
-  hfc_colmap_model_free(model);
+  hfc_studio_free(studio);
   hfc_raster_free(r);
   hfc_mesh_free(mesh);
   hfc_mesh_free(ch_tri);

@@ -112,7 +112,7 @@ expect_fail "^hfc-lightfit: camera 1 \(cam00\): 0 usable foreground samples" "$L
 cp "$S/gt/meshes/000000.ply" "$S2/gt/meshes/000000.ply"
 # a distorted camera, two images sharing a camera
 sed -i 's/^1 PINHOLE 64 48 60 60 32 24/1 OPENCV 64 48 60 60 32 24 0.1 0 0 0/' "$S2/calib/cameras.txt"
-expect_fail "^hfc-lightfit: .*camera 1: lens distortion is not supported" "$L" --studio "$S2" --frames 0 -o "$T/keep.txt"
+expect_fail "^hfc-lightfit: .*camera 1 \(cam00\): lens distortion is not supported" "$L" --studio "$S2" --frames 0 -o "$T/keep.txt"
 cp "$S/calib/cameras.txt" "$S2/calib/cameras.txt"
 sed -i 's/^2 1 0 0 0 0.2 0.1 0 2 cam01/2 1 0 0 0 0.2 0.1 0 1 cam01/' "$S2/calib/images.txt"
 expect_fail "^hfc-lightfit: .*share camera_id 1" "$L" --studio "$S2" --frames 0 -o "$T/keep.txt"
