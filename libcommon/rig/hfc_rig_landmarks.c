@@ -295,7 +295,7 @@ int hfc_rig_landmarks_attach(hfc_character *c, const hfc_rig_landmark_opts *opts
       double lateral = fabs(P[3 * v] - mid);
       /* toe tips: the front 30% of the foot, low, then the most medial / lateral one */
       if (z >= zmax - 0.3 * len && y <= pos[la][1]) {
-        double sb = z - 0.5 * lateral, ss = z + 0.5 * lateral;
+        double sb = z - 0.5 * lateral, ss = z + 1.0 * lateral;
         if (sb > bb) {
           bb = sb;
           vb = (long)v;
