@@ -200,7 +200,7 @@ int hfc_rig_landmarks_attach(hfc_character *c, const hfc_rig_landmark_opts *opts
       head[v] = descends(s, d, jhead);
     } else {
       double dx = P[3 * v] - pos[L_NOSE][0], dz = P[3 * v + 2] - pos[L_NOSE][2];
-      head[v] = P[3 * v + 1] > pos[L_NOSE][1] - 0.02 * H && dx * dx + dz * dz < 0.0064 * H * H;
+      head[v] = P[3 * v + 1] > pos[L_NOSE][1] - 0.02 * H && dx * dx + dz * dz < 0.0144 * H * H;
     }
     n_head += head[v];
   }

@@ -24,8 +24,8 @@
  *   12  lhip          12      -    12    joint origin
  *   13  lknee         13      -    13    joint origin
  *   14  lankle        14      -    14    joint origin
- *   15  lbigtoe       19      -    19    foot vertex: front, medial
- *   16  lsmalltoe     20      -    20    foot vertex: front, lateral
+ *   15  lbigtoe       19      -    19    foot vertex: front 30%, max z - 0.5 |x - x_midhip|
+ *   16  lsmalltoe     20      -    20    foot vertex: front 30%, max z + |x - x_midhip|
  *   17  lheel         21      -    21    foot vertex minimising y + z (back, bottom)
  *   18  rbigtoe       22      -    22    as 15, right
  *   19  rsmalltoe     23      -    23    as 16, right
@@ -33,7 +33,7 @@
  *   --- face (6) ---
  *   21  reye          15     68    15    frontmost head vertex near the estimated pupil
  *   22  leye          16     69    16    same, left
- *   23  rear          17      -    17    most lateral head vertex at eye-to-nose height
+ *   23  rear          17      -    17    most lateral head vertex, y in eye_y + [-0.7, 0.1] IOD
  *   24  lear          18      -    18    same, left
  *   25  rmouth         -     48   115    frontmost head vertex near the estimated mouth corner
  *   26  lmouth         -     54   121    same, left
@@ -43,13 +43,17 @@
  * candidate list that the skeleton has (MakeHuman default: upperarm01.R ...; cmu_mb: RightArm
  * ...; generic: r_shoulder, RShoulder, shoulder.R ...; the lists are in hfc_rig_landmarks.c and
  * docs/parts/rig-graph.md), or the caller's name. The head region is the set of vertices whose
- * dominant skin joint is the head joint or below it (without skin weights: the vertices above
- * the neck joint within 1.5 neck-to-head lengths of the head joint). Face points are estimated
- * from the nose tip and the head width w at the nose's height with the facial proportions of
+ * dominant skin joint is the head joint or below it (without skin weights: the vertices at most
+ * 0.02 H below the head joint and within 0.12 H of it horizontally, H = the mesh's height).
+ * Face points are estimated from the nose tip and the head width w (x extent of the head
+ * vertices within 0.01 H of the nose's height) with the facial proportions of
  * hfc_makehuman's face template (inter-pupil distance IOD = 0.42 w, pupils 0.56 IOD above the
  * nose tip, mouth corners at +-0.40 IOD, 0.54 IOD below it); a caller (or a known asset) can
  * instead give the vertex of any landmark. Mesh-derived points hang on the vertex's dominant
- * skin joint, else on the head (face) or ankle (feet) joint. */
+ * skin joint, else on the head (face) or ankle (feet) joint. A foot is the set of vertices whose
+ * dominant skin joint is the ankle joint or below it (without skin weights: the vertices below the
+ * ankle, nearer to it than to the other ankle in x); its toe points are taken among its vertices
+ * in the front 30% of its z extent and not above the ankle. */
 #ifndef HFC_RIG_LANDMARKS_H
 #define HFC_RIG_LANDMARKS_H
 

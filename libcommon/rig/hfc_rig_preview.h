@@ -1,8 +1,8 @@
 /* hfc-rig --preview: one picture of a rigged character in its rest pose, one or two views side
- * by side (front: looking along -Z at the actor, who faces +Z; side: looking along -X, the
- * actor's right side... the view from +X), orthographic-like long-focal pinhole cameras framing
- * the mesh's bounds.
- *   - surface: each joint has a distinct colour (hue = j * golden angle, HSV s 0.75, v 1); a
+ * by side (front: from +Z looking along -Z at the actor, who faces +Z; side: from +X looking
+ * along -X, the actor's left side), long-focal pinhole cameras (nearly orthographic: distance
+ * 10x the mesh's largest extent) framing the mesh's bounds.
+ *   - surface: each joint has a distinct colour (HSV hue = frac(0.618034 j), s 0.75, v 1); a
  *     vertex's colour is the skin-weighted blend of its joints' colours (grey when unskinned),
  *     interpolated over the triangles and shaded by |n . view| (0.35 + 0.65 |cos|);
  *   - graph: node edges as thin dark lines, nodes as small dots, drawn only where not hidden by

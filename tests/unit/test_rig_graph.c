@@ -423,6 +423,23 @@ static void test_landmarks_makehuman(void **state) {
   assert_true(mx < 0.02);
   HFC_ASSERT_NEAR(got[0], ref[0], 0.01); /* nose */
   HFC_ASSERT_NEAR(got[1], ref[1], 0.02);
+  /* without skin weights: the geometric head and foot regions */
+  hfc_character *ns = NULL;
+  HFC_ASSERT_OK(hfc_character_clone(c, &ns));
+  free(ns->skin_joints);
+  free(ns->skin_weights);
+  ns->skin_joints = NULL;
+  ns->skin_weights = NULL;
+  ns->n_influences = 0;
+  HFC_ASSERT_OK(hfc_rig_landmarks_attach(ns, NULL, "mh-noskin"));
+  HFC_ASSERT_OK(hfc_rig_landmarks_rest(ns, got));
+  dist_stats(got, ref, 15, 21, &rms, &mx);
+  printf("no skin: feet rms %.2f cm, max %.2f cm;", 100 * rms, 100 * mx);
+  assert_true(mx < 0.03);
+  dist_stats(got, ref, 21, 27, &rms, &mx);
+  printf(" face rms %.2f cm, max %.2f cm\n", 100 * rms, 100 * mx);
+  assert_true(mx < 0.03);
+  hfc_character_free(ns);
   /* the caller's joints and vertices */
   const char *names[27] = {0};
   names[1] = "Spine";
