@@ -220,10 +220,12 @@ void hfc_embgraph_free(hfc_embgraph *g) {
 static int sample_nodes(const hfc_mesh *m, const mesh_graph *mg, hfc_embgraph *g) {
   size_t n = mg->n;
   double *dist = NULL;
+  uint8_t *is_node = NULL;
   heap h = {0};
   int rc = 0;
   HFC_NEW_ARRAY(dist, n);
-  if (!dist) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "embedded graph: out of memory");
+  HFC_NEW_ZEROED(is_node, n);
+  if (!dist || !is_node) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "embedded graph: out of memory");
   for (size_t i = 0; i < n; i++) dist[i] = INFINITY;
   double c[3] = {0, 0, 0};
   for (size_t i = 0; i < n; i++)
@@ -241,15 +243,20 @@ static int sample_nodes(const hfc_mesh *m, const mesh_graph *mg, hfc_embgraph *g
   }
   for (size_t k = 0; k < g->n_nodes; k++) {
     if (k > 0) {
-      /* farthest vertex from all nodes so far; ties: lowest index */
+      /* farthest vertex from all nodes so far; ties: lowest index. Vertices that are nodes
+       * already are skipped, so coincident vertices (distance 0) cannot repeat a node. */
       double far = -1;
       for (size_t i = 0; i < n; i++)
-        if (dist[i] > far) {
+        if (!is_node[i] && dist[i] > far) {
           far = dist[i];
           seed = i;
         }
     }
     g->node_vertex[k] = (uint32_t)seed;
+    is_node[seed] = 1;
+    /* the node's own vertex always joins its region, even when a coincident vertex of an
+     * earlier node had it at distance 0 */
+    dist[seed] = INFINITY;
     h.n = 0;
     HFC_CHECK_GOTO(rc, heap_push(&h, 0.0, (uint32_t)seed, 0), out);
     while (h.n > 0) {
@@ -267,6 +274,7 @@ static int sample_nodes(const hfc_mesh *m, const mesh_graph *mg, hfc_embgraph *g
   for (size_t i = 0; i < n; i++) g->region_dist[i] = (float)dist[i];
 out:
   free(dist);
+  free(is_node);
   free(h.items);
   return rc;
 }
@@ -346,8 +354,19 @@ static int build_weights(const mesh_graph *mg, hfc_embgraph *g) {
     g->vertex_nodes[i] = -1;
     g->vertex_weights[i] = 0.0f;
   }
-  for (size_t j = 0; j < g->n_nodes; j++)
-    HFC_CHECK_GOTO(rc, heap_push(&h, 0.0, (uint32_t)j, g->node_vertex[j]), out);
+  /* each node's own vertex takes that node first (as its Voronoi region does, also when a
+   * coincident vertex carries another node) */
+  for (size_t j = 0; j < g->n_nodes; j++) {
+    uint32_t v = g->node_vertex[j];
+    g->vertex_nodes[v * k] = (int32_t)j;
+    kd[v * k] = 0;
+    cnt[v] = 1;
+  }
+  for (size_t j = 0; j < g->n_nodes; j++) {
+    uint32_t v = g->node_vertex[j];
+    for (uint32_t e = mg->off[v]; e < mg->off[v + 1]; e++)
+      HFC_CHECK_GOTO(rc, heap_push(&h, mg->len[e], (uint32_t)j, mg->adj[e]), out);
+  }
   /* items: a = node, b = vertex; ties in d go to the lower node, as in the FPS regions */
   while (h.n > 0) {
     heap_item it = heap_pop(&h);

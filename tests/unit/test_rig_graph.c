@@ -138,6 +138,16 @@ static void test_graph_sphere(void **state) {
   assert_int_equal(st.n_nodes, 100);
   HFC_ASSERT_NEAR(st.max_weight_error, 0, 1e-9);
   hfc_character_free(c);
+  /* every vertex a node (K = n), on a small sphere */
+  hfc_mesh *small = make_sphere(6, 8, 1.0);
+  hfc_embgraph *g3 = NULL;
+  o.n_nodes = small->n_vertices;
+  o.n_vertex_nodes = 4;
+  HFC_ASSERT_OK(hfc_embgraph_build(small, &o, "small", &g3));
+  check_graph(g3, small->n_vertices, "small sphere K=n");
+  for (size_t v = 0; v < small->n_vertices; v++) HFC_ASSERT_NEAR(g3->region_dist[v], 0, 0);
+  hfc_embgraph_free(g3);
+  hfc_mesh_free(small);
   /* bad options */
   o.n_nodes = m->n_vertices + 1;
   HFC_ASSERT_FAILS_WITH(hfc_embgraph_build(m, &o, "sphere", &g2), "nodes requested");
