@@ -149,6 +149,8 @@ static void test_graph_sphere(void **state) {
   hfc_embgraph_free(g3);
   hfc_mesh_free(small);
   /* bad options */
+  hfc_embgraph_free(g2);
+  g2 = NULL;
   o.n_nodes = m->n_vertices + 1;
   HFC_ASSERT_FAILS_WITH(hfc_embgraph_build(m, &o, "sphere", &g2), "nodes requested");
   o.n_nodes = 0;
