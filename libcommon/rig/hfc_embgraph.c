@@ -235,7 +235,8 @@ static int sample_nodes(const hfc_mesh *m, const mesh_graph *mg, hfc_embgraph *g
   double best = INFINITY;
   for (size_t i = 0; i < n; i++) {
     double d = 0;
-    for (int k = 0; k < 3; k++) d += (m->positions[3 * i + k] - c[k]) * (m->positions[3 * i + k] - c[k]);
+    for (int k = 0; k < 3; k++)
+      d += (m->positions[3 * i + k] - c[k]) * (m->positions[3 * i + k] - c[k]);
     if (d < best) {
       best = d;
       seed = i;
@@ -442,7 +443,10 @@ int hfc_embgraph_build(const hfc_mesh *m, const hfc_embgraph_opts *opts, const c
     hfc_embgraph_opts_default(&o);
   size_t n = m->n_vertices;
   HFC_RETURN_ERROR_IF(n == 0 || m->n_faces == 0, HFC_EINVAL, "%s: mesh has no faces", label);
-  if (o.n_nodes == 0) o.n_nodes = (size_t)floor((double)n / 8.0 + 0.5) ? (size_t)floor((double)n / 8.0 + 0.5) : 1;
+  if (o.n_nodes == 0) {
+    o.n_nodes = (size_t)floor((double)n / 8.0 + 0.5);
+    if (o.n_nodes == 0) o.n_nodes = 1;
+  }
   HFC_FORWARD_IF_ERROR(hfc_embgraph_opts_check(&o, n));
   if (o.n_vertex_nodes > o.n_nodes) o.n_vertex_nodes = o.n_nodes;
   size_t nc = 0, largest = 0;
@@ -538,8 +542,8 @@ int hfc_embgraph_to_character(const hfc_embgraph *g, hfc_character *c) {
 }
 
 static int stats_raw(size_t n_vertices, size_t K, const float *nodes, const float *radius,
-                     const uint32_t *off, const uint32_t *edges, size_t slots,
-                     const int32_t *vn, const float *vw, hfc_embgraph_stats *st) {
+                     const uint32_t *off, const uint32_t *edges, size_t slots, const int32_t *vn,
+                     const float *vw, hfc_embgraph_stats *st) {
   memset(st, 0, sizeof *st);
   st->n_nodes = K;
   if (K == 0) return 0;
@@ -587,7 +591,8 @@ static int stats_raw(size_t n_vertices, size_t K, const float *nodes, const floa
       if (j == k) continue;
       double d = 0;
       for (int c = 0; c < 3; c++)
-        d += ((double)nodes[3 * k + c] - nodes[3 * j + c]) * ((double)nodes[3 * k + c] - nodes[3 * j + c]);
+        d += ((double)nodes[3 * k + c] - nodes[3 * j + c]) *
+             ((double)nodes[3 * k + c] - nodes[3 * j + c]);
       if (d < best) best = d;
     }
     if (K > 1) {

@@ -40,16 +40,16 @@ typedef struct hfc_embgraph_opts {
 typedef struct hfc_embgraph {
   size_t n_vertices;
   size_t n_nodes;
-  uint32_t *node_vertex;    /* [n_nodes] the mesh vertex each node sits on */
-  float *nodes;             /* [3 n_nodes] positions = the vertices' positions */
-  float *radius;            /* [n_nodes] r_k, > 0 (see step 5; a lone node gets 1) */
-  uint32_t *edge_offsets;   /* [n_nodes + 1] CSR */
-  uint32_t *edges;          /* [edge_offsets[n_nodes]] sorted per node, symmetric, no loops */
-  uint32_t *region;         /* [n_vertices] Voronoi node of each vertex */
-  float *region_dist;       /* [n_vertices] geodesic distance to that node */
-  size_t n_vertex_nodes;    /* slots per vertex */
-  int32_t *vertex_nodes;    /* [n_vertices * n_vertex_nodes], nearest first, -1 unused */
-  float *vertex_weights;    /* [n_vertices * n_vertex_nodes], sum exactly 1 per vertex */
+  uint32_t *node_vertex;  /* [n_nodes] the mesh vertex each node sits on */
+  float *nodes;           /* [3 n_nodes] positions = the vertices' positions */
+  float *radius;          /* [n_nodes] r_k, > 0 (see step 5; a lone node gets 1) */
+  uint32_t *edge_offsets; /* [n_nodes + 1] CSR */
+  uint32_t *edges;        /* [edge_offsets[n_nodes]] sorted per node, symmetric, no loops */
+  uint32_t *region;       /* [n_vertices] Voronoi node of each vertex */
+  float *region_dist;     /* [n_vertices] geodesic distance to that node */
+  size_t n_vertex_nodes;  /* slots per vertex */
+  int32_t *vertex_nodes;  /* [n_vertices * n_vertex_nodes], nearest first, -1 unused */
+  float *vertex_weights;  /* [n_vertices * n_vertex_nodes], sum exactly 1 per vertex */
 } hfc_embgraph;
 
 /* K = 0 (automatic), 4 slots per vertex. */

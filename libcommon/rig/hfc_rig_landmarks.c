@@ -9,20 +9,28 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 
-enum { L_NOSE = 0, L_NECK = 1, L_MIDHIP = 8, L_RHIP = 9, L_RANKLE = 11, L_LHIP = 12, L_LANKLE = 14 };
+enum {
+  L_NOSE = 0,
+  L_NECK = 1,
+  L_MIDHIP = 8,
+  L_RHIP = 9,
+  L_RANKLE = 11,
+  L_LHIP = 12,
+  L_LANKLE = 14
+};
 enum { L_LBIGTOE = 15, L_LSMALLTOE, L_LHEEL, L_RBIGTOE, L_RSMALLTOE, L_RHEEL };
 enum { L_REYE = 21, L_LEYE, L_REAR, L_LEAR, L_RMOUTH, L_LMOUTH };
 
 static const hfc_rig_landmark_info TABLE[HFC_RIG_N_LANDMARKS] = {
-    {"nose", 0, 30, 0},        {"neck", 1, -1, 1},        {"rshoulder", 2, -1, 2},
-    {"relbow", 3, -1, 3},      {"rwrist", 4, -1, 4},      {"lshoulder", 5, -1, 5},
-    {"lelbow", 6, -1, 6},      {"lwrist", 7, -1, 7},      {"midhip", 8, -1, 8},
-    {"rhip", 9, -1, 9},        {"rknee", 10, -1, 10},     {"rankle", 11, -1, 11},
-    {"lhip", 12, -1, 12},      {"lknee", 13, -1, 13},     {"lankle", 14, -1, 14},
-    {"lbigtoe", 19, -1, 19},   {"lsmalltoe", 20, -1, 20}, {"lheel", 21, -1, 21},
-    {"rbigtoe", 22, -1, 22},   {"rsmalltoe", 23, -1, 23}, {"rheel", 24, -1, 24},
-    {"reye", 15, 68, 15},      {"leye", 16, 69, 16},      {"rear", 17, -1, 17},
-    {"lear", 18, -1, 18},      {"rmouth", -1, 48, 115},   {"lmouth", -1, 54, 121},
+    {"nose", 0, 30, 0},      {"neck", 1, -1, 1},        {"rshoulder", 2, -1, 2},
+    {"relbow", 3, -1, 3},    {"rwrist", 4, -1, 4},      {"lshoulder", 5, -1, 5},
+    {"lelbow", 6, -1, 6},    {"lwrist", 7, -1, 7},      {"midhip", 8, -1, 8},
+    {"rhip", 9, -1, 9},      {"rknee", 10, -1, 10},     {"rankle", 11, -1, 11},
+    {"lhip", 12, -1, 12},    {"lknee", 13, -1, 13},     {"lankle", 14, -1, 14},
+    {"lbigtoe", 19, -1, 19}, {"lsmalltoe", 20, -1, 20}, {"lheel", 21, -1, 21},
+    {"rbigtoe", 22, -1, 22}, {"rsmalltoe", 23, -1, 23}, {"rheel", 24, -1, 24},
+    {"reye", 15, 68, 15},    {"leye", 16, 69, 16},      {"rear", 17, -1, 17},
+    {"lear", 18, -1, 18},    {"rmouth", -1, 48, 115},   {"lmouth", -1, 54, 121},
 };
 
 /* Candidate joint names per joint-origin landmark (MakeHuman default, cmu_mb / Mixamo-like,
@@ -39,12 +47,12 @@ static const char *const CANDIDATES[HFC_RIG_N_LANDMARKS][MAXC] = {
            "mixamorig:RightHand", NULL},
     [5] = {"upperarm01.L", "LeftArm", "upperarm.L", "upper_arm.L", "shoulder.L", "l_shoulder",
            "LShoulder", "left_shoulder", "mixamorig:LeftArm", NULL},
-    [6] = {"lowerarm01.L", "LeftForeArm", "lowerarm.L", "forearm.L", "elbow.L", "l_elbow",
-           "LElbow", "left_elbow", "mixamorig:LeftForeArm", NULL},
-    [7] = {"wrist.L", "LeftHand", "hand.L", "l_wrist", "LWrist", "left_wrist",
-           "mixamorig:LeftHand", NULL},
-    [L_RHIP] = {"upperleg01.R", "RightUpLeg", "thigh.R", "upperleg.R", "r_hip", "RHip",
-                "right_hip", "mixamorig:RightUpLeg", NULL},
+    [6] = {"lowerarm01.L", "LeftForeArm", "lowerarm.L", "forearm.L", "elbow.L", "l_elbow", "LElbow",
+           "left_elbow", "mixamorig:LeftForeArm", NULL},
+    [7] = {"wrist.L", "LeftHand", "hand.L", "l_wrist", "LWrist", "left_wrist", "mixamorig:LeftHand",
+           NULL},
+    [L_RHIP] = {"upperleg01.R", "RightUpLeg", "thigh.R", "upperleg.R", "r_hip", "RHip", "right_hip",
+                "mixamorig:RightUpLeg", NULL},
     [10] = {"lowerleg01.R", "RightLeg", "shin.R", "lowerleg.R", "calf.R", "r_knee", "RKnee",
             "right_knee", "mixamorig:RightLeg", NULL},
     [L_RANKLE] = {"foot.R", "RightFoot", "ankle.R", "r_ankle", "RAnkle", "right_ankle",
@@ -115,7 +123,8 @@ static void inverse_apply(const double *B, const double p[3], double off[3]) {
                    (f * g - d * i) / det, (a * i - c * g) / det, (c * d - a * f) / det,
                    (d * h - e * g) / det, (b * g - a * h) / det, (a * e - b * d) / det};
   double q[3] = {p[0] - B[3], p[1] - B[7], p[2] - B[11]};
-  for (int r = 0; r < 3; r++) off[r] = inv[3 * r] * q[0] + inv[3 * r + 1] * q[1] + inv[3 * r + 2] * q[2];
+  for (int r = 0; r < 3; r++)
+    off[r] = inv[3 * r] * q[0] + inv[3 * r + 1] * q[1] + inv[3 * r + 2] * q[2];
 }
 
 static void pos_of(const float *P, size_t v, double out[3]) {
@@ -204,7 +213,8 @@ int hfc_rig_landmarks_attach(hfc_character *c, const hfc_rig_landmark_opts *opts
     }
     n_head += head[v];
   }
-  if (n_head == 0) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no head vertices for the face landmarks", label);
+  if (n_head == 0)
+    HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no head vertices for the face landmarks", label);
 
   const int32_t *uv = opts ? opts->vertices : NULL;
   for (int l = 0; l < HFC_RIG_N_LANDMARKS; l++)
@@ -279,7 +289,8 @@ int hfc_rig_landmarks_attach(hfc_character *c, const hfc_rig_landmark_opts *opts
       }
       nf += foot[v];
     }
-    if (nf == 0) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no foot vertices for '%s'", label, TABLE[lheel].name);
+    if (nf == 0)
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "%s: no foot vertices for '%s'", label, TABLE[lheel].name);
     double zmax = -INFINITY, zmin = INFINITY;
     for (size_t v = 0; v < n; v++)
       if (foot[v]) {

@@ -37,7 +37,7 @@ static void hsv_to_rgb(double h, double s, double v, double rgb[3]) {
 
 /* Canvas: one view of the picture, with the rasteriser's depth for the graph's depth test. */
 typedef struct canvas {
-  uint8_t *px; /* RGB of the whole picture */
+  uint8_t *px;   /* RGB of the whole picture */
   size_t stride; /* bytes per row */
   int x0, size;
   const float *depth; /* [size * size] */
@@ -72,7 +72,8 @@ static void line3(const canvas *cv, const double A[3], const double Bp[3], const
   int steps = (int)ceil(len * 2) + 1;
   if (steps > 8 * cv->size) steps = 8 * cv->size;
   for (int s = 0; s <= steps; s++) {
-    double t = (double)s / steps, u = ua + t * (ub - ua), v = va + t * (vb - va), z = za + t * (zb - za);
+    double t = (double)s / steps, u = ua + t * (ub - ua), v = va + t * (vb - va),
+           z = za + t * (zb - za);
     for (int dy = 0; dy < w; dy++)
       for (int dx = 0; dx < w; dx++)
         plot(cv, (int)floor(u - 0.5 * (w - 1)) + dx, (int)floor(v - 0.5 * (w - 1)) + dy, c, z, tol);
@@ -113,12 +114,14 @@ int hfc_rig_preview_render(const hfc_character *c, const hfc_rig_preview_opts *o
   HFC_NEW_ARRAY(normals, 3 * n);
   HFC_NEW_ARRAY(B, 16 * (nj ? nj : 1));
   HFC_NEW_ARRAY(jcol, 3 * (nj ? nj : 1));
-  if (!vcol || !normals || !B || !jcol) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "preview: out of memory");
+  if (!vcol || !normals || !B || !jcol)
+    HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "preview: out of memory");
   if (!rm.normals) {
     HFC_CHECK_GOTO(rc, hfc_raster_vertex_normals(&rm, normals), out);
     rm.normals = normals;
   }
-  for (size_t j = 0; j < nj; j++) hsv_to_rgb((double)j * 0.6180339887498949, 0.75, 1.0, &jcol[3 * j]);
+  for (size_t j = 0; j < nj; j++)
+    hsv_to_rgb((double)j * 0.6180339887498949, 0.75, 1.0, &jcol[3 * j]);
   for (size_t i = 0; i < n; i++) {
     double col[3] = {0.7, 0.7, 0.7};
     if (o.draw_weights && c->skin_joints && c->n_influences > 0 && nj > 0) {
@@ -151,7 +154,7 @@ int hfc_rig_preview_render(const hfc_character *c, const hfc_rig_preview_opts *o
 
   /* long focal length: nearly orthographic, so front and side views keep proportions */
   const double D = 10 * ext;
-  const double Rs[2][9] = {{1, 0, 0, 0, -1, 0, 0, 0, -1},  /* front: from +Z, looking along -Z */
+  const double Rs[2][9] = {{1, 0, 0, 0, -1, 0, 0, 0, -1},   /* front: from +Z, looking along -Z */
                            {0, 0, -1, 0, -1, 0, -1, 0, 0}}; /* side: from +X, looking along -X */
   const double dirs[2][3] = {{0, 0, 1}, {1, 0, 0}};
   for (int vi = 0; vi < o.n_views; vi++) {
@@ -161,7 +164,8 @@ int hfc_rig_preview_render(const hfc_character *c, const hfc_rig_preview_opts *o
     double C[3];
     for (int r = 0; r < 3; r++) C[r] = ctr[r] + D * dirs[vi][r];
     for (int r = 0; r < 3; r++)
-      cv.cam.t[r] = -(cv.cam.R[3 * r] * C[0] + cv.cam.R[3 * r + 1] * C[1] + cv.cam.R[3 * r + 2] * C[2]);
+      cv.cam.t[r] =
+          -(cv.cam.R[3 * r] * C[0] + cv.cam.R[3 * r + 1] * C[1] + cv.cam.R[3 * r + 2] * C[2]);
     cv.cam.fx = cv.cam.fy = 0.92 * o.size * D / ext;
     cv.cam.cx = cv.cam.cy = 0.5 * o.size;
     cv.cam.znear = 0.01 * D;
@@ -182,7 +186,8 @@ int hfc_rig_preview_render(const hfc_character *c, const hfc_rig_preview_opts *o
         double col[3] = {0, 0, 0};
         for (int k = 0; k < 3; k++)
           for (int r = 0; r < 3; r++) col[r] += bary[3 * p + k] * vcol[3 * t[k] + r];
-        double cs = fabs(nrm[3 * p] * view[0] + nrm[3 * p + 1] * view[1] + nrm[3 * p + 2] * view[2]);
+        double cs =
+            fabs(nrm[3 * p] * view[0] + nrm[3 * p + 1] * view[1] + nrm[3 * p + 2] * view[2]);
         double sh = 0.35 + 0.65 * cs;
         uint8_t *q = cv.px + (size_t)y * cv.stride + 3 * (size_t)(cv.x0 + x);
         for (int r = 0; r < 3; r++) {
@@ -198,7 +203,8 @@ int hfc_rig_preview_render(const hfc_character *c, const hfc_rig_preview_opts *o
         for (uint32_t e = c->graph_edge_offsets[a]; e < c->graph_edge_offsets[a + 1]; e++) {
           uint32_t b = c->graph_edges[e];
           if (b <= a) continue;
-          double Bp[3] = {c->graph_nodes[3 * b], c->graph_nodes[3 * b + 1], c->graph_nodes[3 * b + 2]};
+          double Bp[3] = {c->graph_nodes[3 * b], c->graph_nodes[3 * b + 1],
+                          c->graph_nodes[3 * b + 2]};
           line3(&cv, A, Bp, ec, 1, tol);
         }
       }

@@ -19,9 +19,9 @@
 #define MAX_FILE_BYTES ((size_t)256 << 20)
 
 static const hfc_rigidity_entry DEFAULT_TABLE[] = {
-    {"skirt", 5},   {"dress", 5},   {"loose", 5},    {"coat", 8},  {"shirt", 10},
-    {"pants", 10},  {"tights", 15}, {"cloth", 10},   {"skin", 50}, {"hair", 100},
-    {"face", 100},  {"hands", 100}, {"feet", 100},   {"shoes", 100},
+    {"skirt", 5},  {"dress", 5},   {"loose", 5},  {"coat", 8},    {"shirt", 10},
+    {"pants", 10}, {"tights", 15}, {"cloth", 10}, {"skin", 50},   {"hair", 100},
+    {"face", 100}, {"hands", 100}, {"feet", 100}, {"shoes", 100},
 };
 
 int hfc_rigidity_table_default(hfc_rigidity_table **out) {
@@ -114,16 +114,15 @@ int hfc_rigidity_table_parse(hfc_rigidity_table *t, const void *buf, size_t n, c
     HFC_RETURN_ERROR_IF(r < 0, HFC_EFORMAT, "%s: line %zu is too long", label, it.line_no);
     char name[256], wtxt[256], extra[2];
     int got = sscanf(line, "%255s %255s %1s", name, wtxt, extra);
-    HFC_RETURN_ERROR_IF(got != 2, HFC_EFORMAT,
-                        "%s: line %zu: expected 'label weight', got '%s'", label, it.line_no,
-                        line);
+    HFC_RETURN_ERROR_IF(got != 2, HFC_EFORMAT, "%s: line %zu: expected 'label weight', got '%s'",
+                        label, it.line_no, line);
     HFC_RETURN_ERROR_IF(!label_ok(name), HFC_EFORMAT,
                         "%s: line %zu: bad label '%s' (1..63 of A-Z a-z 0-9 _ . -)", label,
                         it.line_no, name);
     double w;
     HFC_RETURN_ERROR_IF(!parse_number(wtxt, &w) || w < 0 || w > 3.4e38, HFC_EFORMAT,
-                        "%s: line %zu: weight '%s' is not a finite number >= 0", label,
-                        it.line_no, wtxt);
+                        "%s: line %zu: weight '%s' is not a finite number >= 0", label, it.line_no,
+                        wtxt);
     long i = find_label(t, name);
     if (i < 0) {
       hfc_rigidity_entry *ne = hfc_realloc_array(t->entries, t->n_entries + 1, sizeof *ne);
@@ -159,8 +158,8 @@ int hfc_rigidity_labels_parse(const hfc_rigidity_table *t, const void *buf, size
     float w;
     if (parse_number(line, &v)) {
       HFC_RETURN_ERROR_IF(v < 0 || v > 3.4e38, HFC_EFORMAT,
-                          "%s: line %zu: rigidity %s is negative or too large", label,
-                          it.line_no, line);
+                          "%s: line %zu: rigidity %s is negative or too large", label, it.line_no,
+                          line);
       w = (float)v;
     } else {
       long i = find_label(t, line);
@@ -239,8 +238,7 @@ int hfc_rigidity_from_colors(const hfc_rigidity_table *t, const float *rgb, size
                       "rigidity from colours: %d clusters, expected 1..%d", o.n_clusters,
                       MAX_CLUSTERS);
   HFC_RETURN_ERROR_IF(o.max_iterations < 1, HFC_EINVAL,
-                      "rigidity from colours: max_iterations %d, expected >= 1",
-                      o.max_iterations);
+                      "rigidity from colours: max_iterations %d, expected >= 1", o.max_iterations);
   HFC_RETURN_ERROR_IF(n_vertices == 0, HFC_EINVAL, "rigidity from colours: no vertices");
   if (!o.cloth_label) o.cloth_label = "cloth";
   size_t n = n_vertices;
@@ -258,7 +256,8 @@ int hfc_rigidity_from_colors(const hfc_rigidity_table *t, const float *rgb, size
     for (int j = 0; j < 3; j++) {
       double v = rgb[3 * i + j];
       if (!isfinite(v))
-        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "rigidity from colours: vertex %zu colour is not finite", i);
+        HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "rigidity from colours: vertex %zu colour is not finite",
+                      i);
       c[j] = (float)(v < 0 ? 0 : v > 1 ? 1 : v);
     }
     rgb_to_lab(c, &lab[3 * i]);
@@ -339,13 +338,17 @@ int hfc_rigidity_from_colors(const hfc_rigidity_table *t, const float *rgb, size
     if (ci.count[r])
       for (int j = 0; j < 3; j++) ci.mean_rgb[r][j] /= (double)ci.count[r];
     ci.is_skin[r] = ci.count[r] > 0 && skin_tone(ci.mean_rgb[r]);
-    const char *name = o.cluster_labels ? o.cluster_labels[r] : ci.is_skin[r] ? "skin" : o.cloth_label;
+    const char *name = o.cluster_labels ? o.cluster_labels[r]
+                       : ci.is_skin[r]  ? "skin"
+                                        : o.cloth_label;
     if (!name || strlen(name) >= HFC_RIGIDITY_LABEL_MAX)
-      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "rigidity from colours: cluster %d has no usable label", r);
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "rigidity from colours: cluster %d has no usable label",
+                    r);
     strcpy(ci.label[r], name);
     long e = find_label(t, name);
     if (e < 0)
-      HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "rigidity from colours: cluster %d label '%s' is not in the table", r, name);
+      HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
+                    "rigidity from colours: cluster %d label '%s' is not in the table", r, name);
     cw[r] = t->entries[e].weight;
   }
   for (size_t i = 0; i < n; i++) {
@@ -391,7 +394,8 @@ int hfc_rigidity_vertex_albedo(const hfc_character *c, float *rgb) {
   }
   for (size_t i = 0; i < n; i++) {
     float px[4] = {0.5f, 0.5f, 0.5f, 1};
-    if (!isnan(uv[2 * i])) hfc_render_texture_sample(c->texture, uv[2 * i], uv[2 * i + 1], HFC_TEX_WRAP, px);
+    if (!isnan(uv[2 * i]))
+      hfc_render_texture_sample(c->texture, uv[2 * i], uv[2 * i + 1], HFC_TEX_WRAP, px);
     if (c->texture->channels < 3) px[1] = px[2] = px[0];
     for (int j = 0; j < 3; j++) rgb[3 * i + j] = px[j];
   }

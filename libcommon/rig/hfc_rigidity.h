@@ -59,10 +59,10 @@ int hfc_rigidity_labels_read(const hfc_rigidity_table *t, const char *path, size
                              float *s);
 
 typedef struct hfc_rigidity_albedo_opts {
-  int n_clusters;              /* k, 1..16; default 4 */
-  int max_iterations;          /* Lloyd iterations, default 50 */
-  uint64_t seed;               /* default 1 */
-  const char *cloth_label;     /* borrowed; default "cloth" */
+  int n_clusters;                    /* k, 1..16; default 4 */
+  int max_iterations;                /* Lloyd iterations, default 50 */
+  uint64_t seed;                     /* default 1 */
+  const char *cloth_label;           /* borrowed; default "cloth" */
   const char *const *cluster_labels; /* borrowed; NULL or n_clusters labels (then used as is,
                                         for the clusters in their output order) */
 } hfc_rigidity_albedo_opts;
@@ -73,9 +73,9 @@ void hfc_rigidity_albedo_opts_default(hfc_rigidity_albedo_opts *o);
  * the order is deterministic and a user mapping can refer to it). */
 typedef struct hfc_rigidity_clusters {
   int n_clusters;
-  double mean_rgb[16][3];  /* sRGB 0..1 mean colour of each cluster */
-  size_t count[16];        /* vertices per cluster */
-  int is_skin[16];         /* 1: the skin-tone rule holds for the mean */
+  double mean_rgb[16][3]; /* sRGB 0..1 mean colour of each cluster */
+  size_t count[16];       /* vertices per cluster */
+  int is_skin[16];        /* 1: the skin-tone rule holds for the mean */
   char label[16][HFC_RIGIDITY_LABEL_MAX];
 } hfc_rigidity_clusters;
 

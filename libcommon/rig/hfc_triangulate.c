@@ -22,8 +22,8 @@ int hfc_tri_opts_check(const hfc_tri_opts *o) {
                       "triangulation: min_confidence %g, expected 0..1", o->min_confidence);
   HFC_RETURN_ERROR_IF(!(o->reproj_px > 0 && isfinite(o->reproj_px)), HFC_EINVAL,
                       "triangulation: reprojection threshold %g px, expected > 0", o->reproj_px);
-  HFC_RETURN_ERROR_IF(o->min_views < 2, HFC_EINVAL,
-                      "triangulation: min_views %d, expected >= 2", o->min_views);
+  HFC_RETURN_ERROR_IF(o->min_views < 2, HFC_EINVAL, "triangulation: min_views %d, expected >= 2",
+                      o->min_views);
   HFC_RETURN_ERROR_IF(o->max_iterations < 0 || o->max_iterations > 1000, HFC_EINVAL,
                       "triangulation: max_iterations %d, expected 0..1000", o->max_iterations);
   return 0;
@@ -235,10 +235,11 @@ out:
 }
 
 /* COCO-18 index -> BODY_25 index. */
-static const int COCO_TO_BODY25[18] = {0, 1, 2, 3, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18};
+static const int COCO_TO_BODY25[18] = {0,  1,  2,  3,  4,  5,  6,  7,  9,
+                                       10, 11, 12, 13, 14, 15, 16, 17, 18};
 
-int hfc_tri_frame(const hfc_studio *s, const char *subdir, int64_t frame,
-                  const hfc_tri_opts *opts, hfc_tri_point *out) {
+int hfc_tri_frame(const hfc_studio *s, const char *subdir, int64_t frame, const hfc_tri_opts *opts,
+                  hfc_tri_point *out) {
   size_t nc = s->n_cameras;
   hfc_tri_obs *obs = NULL;
   size_t *nobs = NULL;
@@ -248,7 +249,8 @@ int hfc_tri_frame(const hfc_studio *s, const char *subdir, int64_t frame,
   if (!obs || !nobs) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "triangulation: out of memory");
   for (size_t k = 0; k < nc; k++) {
     char path[4096];
-    HFC_CHECK_GOTO(rc, hfc_studio_path(s, subdir, k, frame, "_keypoints.json", path, sizeof path), out);
+    HFC_CHECK_GOTO(rc, hfc_studio_path(s, subdir, k, frame, "_keypoints.json", path, sizeof path),
+                   out);
     hfc_openpose_frame *f = NULL;
     int r = hfc_openpose_read(path, &f);
     if (r == HFC_ENOENT) {
@@ -296,9 +298,8 @@ out:
   return rc;
 }
 
-int hfc_tri_frames(const hfc_studio *s, const char *subdir, const int64_t *frames,
-                   size_t n_frames, const double *to_ref, const hfc_tri_opts *opts,
-                   hfc_tri_point *out) {
+int hfc_tri_frames(const hfc_studio *s, const char *subdir, const int64_t *frames, size_t n_frames,
+                   const double *to_ref, const hfc_tri_opts *opts, hfc_tri_point *out) {
   HFC_RETURN_ERROR_IF(n_frames == 0, HFC_EINVAL, "triangulation: no frames");
   hfc_tri_point one[HFC_TRI_N_POINTS];
   double sum[HFC_TRI_N_POINTS][3], wsum[HFC_TRI_N_POINTS], csum[HFC_TRI_N_POINTS];

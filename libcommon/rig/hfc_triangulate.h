@@ -65,15 +65,14 @@ int hfc_tri_point_solve(const hfc_studio *s, const hfc_tri_obs *obs, size_t n_ob
  * (subdir e.g. "gt/keypoints"; person 0 of each file, the highest-scoring when there are
  * several). A camera whose file is missing, or has nobody, contributes nothing; an unreadable
  * file is an error naming it. out [HFC_TRI_N_POINTS] is the caller's. */
-int hfc_tri_frame(const hfc_studio *s, const char *subdir, int64_t frame,
-                  const hfc_tri_opts *opts, hfc_tri_point *out);
+int hfc_tri_frame(const hfc_studio *s, const char *subdir, int64_t frame, const hfc_tri_opts *opts,
+                  hfc_tri_point *out);
 
 /* Several frames averaged into the reference frame (see above). to_ref: NULL, or n_frames
  * row-major 3x4 rigid transforms [12 * n_frames] (x_ref = R x_f + t; borrowed). out
  * [HFC_TRI_N_POINTS] is the caller's: X is the weighted mean, confidence the mean of the
  * frames' confidences over all n_frames, n_inliers the sum, rms_px the largest. */
-int hfc_tri_frames(const hfc_studio *s, const char *subdir, const int64_t *frames,
-                   size_t n_frames, const double *to_ref, const hfc_tri_opts *opts,
-                   hfc_tri_point *out);
+int hfc_tri_frames(const hfc_studio *s, const char *subdir, const int64_t *frames, size_t n_frames,
+                   const double *to_ref, const hfc_tri_opts *opts, hfc_tri_point *out);
 
 #endif

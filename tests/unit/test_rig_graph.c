@@ -47,12 +47,12 @@ static hfc_mesh *make_sphere(int nlat, int nlon, double r) {
   uint32_t south = (uint32_t)v;
   size_t f = 0;
 #define RING(i, j) ((uint32_t)(1 + (size_t)((i)-1) * nlon + (size_t)(((j) + nlon) % nlon)))
-#define TRI(a, b, c)                      \
-  do {                                    \
-    m->face_vertices[3 * f] = (a);        \
-    m->face_vertices[3 * f + 1] = (b);    \
-    m->face_vertices[3 * f + 2] = (c);    \
-    f++;                                  \
+#define TRI(a, b, c)                        \
+  do {                                      \
+    m->face_vertices[3 * f] = (a);          \
+    m->face_vertices[3 * f + 1] = (b);      \
+    m->face_vertices[3 * f + 2] = (c);      \
+    f++;                                    \
     m->face_offsets[f] = (uint32_t)(3 * f); \
   } while (0)
   for (int j = 0; j < nlon; j++) TRI(0, RING(1, j + 1), RING(1, j));
@@ -71,10 +71,11 @@ static hfc_mesh *make_sphere(int nlat, int nlon, double r) {
 static void check_graph(const hfc_embgraph *g, size_t requested, const char *what) {
   hfc_embgraph_stats st;
   HFC_ASSERT_OK(hfc_embgraph_stats_compute(g, &st));
-  printf("%s: K=%zu (requested %zu), components %zu, uncovered %zu, max |sum w - 1| = %.3g, "
-         "max nn/radius %.3f, mean degree %.2f, mean radius %.4g\n",
-         what, st.n_nodes, requested, st.n_graph_components, st.n_uncovered,
-         st.max_weight_error, st.max_nn_ratio, st.mean_degree, st.mean_radius);
+  printf(
+      "%s: K=%zu (requested %zu), components %zu, uncovered %zu, max |sum w - 1| = %.3g, "
+      "max nn/radius %.3f, mean degree %.2f, mean radius %.4g\n",
+      what, st.n_nodes, requested, st.n_graph_components, st.n_uncovered, st.max_weight_error,
+      st.max_nn_ratio, st.mean_degree, st.mean_radius);
   HFC_ASSERT_NEAR((double)st.n_nodes, (double)requested, 0.02 * (double)requested);
   assert_int_equal(st.n_graph_components, 1);
   assert_int_equal(st.n_uncovered, 0);
@@ -89,7 +90,8 @@ static void check_graph(const hfc_embgraph *g, size_t requested, const char *wha
       uint32_t b = g->edges[e];
       assert_true(b != a);
       int found = 0;
-      for (uint32_t f = g->edge_offsets[b]; f < g->edge_offsets[b + 1]; f++) found |= g->edges[f] == a;
+      for (uint32_t f = g->edge_offsets[b]; f < g->edge_offsets[b + 1]; f++)
+        found |= g->edges[f] == a;
       assert_true(found);
     }
 }
@@ -420,7 +422,8 @@ static void test_landmarks_makehuman(void **state) {
   printf("landmark errors vs MakeHuman's keypoints (cm):");
   for (int l = 0; l < 27; l++) {
     double d = 0;
-    for (int r = 0; r < 3; r++) d += (got[3 * l + r] - ref[3 * l + r]) * (got[3 * l + r] - ref[3 * l + r]);
+    for (int r = 0; r < 3; r++)
+      d += (got[3 * l + r] - ref[3 * l + r]) * (got[3 * l + r] - ref[3 * l + r]);
     printf(" %s %.1f", hfc_rig_landmark_info_get(l)->name, 100 * sqrt(d));
   }
   printf("\n");
@@ -464,7 +467,8 @@ static void test_landmarks_makehuman(void **state) {
   HFC_ASSERT_OK(hfc_rig_landmarks_rest(c, got));
   for (int r = 0; r < 3; r++) HFC_ASSERT_NEAR(got[r], c->mesh->positions[300 + r], 1e-6);
   names[3] = "Elbow";
-  HFC_ASSERT_FAILS_WITH(hfc_rig_landmarks_attach(c, &lo, "mh"), "mh: landmark 'relbow': no joint 'Elbow'");
+  HFC_ASSERT_FAILS_WITH(hfc_rig_landmarks_attach(c, &lo, "mh"),
+                        "mh: landmark 'relbow': no joint 'Elbow'");
   names[3] = NULL;
   verts[5] = 1 << 30;
   HFC_ASSERT_FAILS_WITH(hfc_rig_landmarks_attach(c, &lo, "mh"), "out of range");
@@ -481,9 +485,9 @@ static void test_landmarks_makehuman(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_graph_sphere),       cmocka_unit_test(test_graph_components),
-      cmocka_unit_test(test_graph_makehuman),    cmocka_unit_test(test_rigidity_tables),
-      cmocka_unit_test(test_rigidity_albedo),    cmocka_unit_test(test_landmarks_makehuman),
+      cmocka_unit_test(test_graph_sphere),    cmocka_unit_test(test_graph_components),
+      cmocka_unit_test(test_graph_makehuman), cmocka_unit_test(test_rigidity_tables),
+      cmocka_unit_test(test_rigidity_albedo), cmocka_unit_test(test_landmarks_makehuman),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

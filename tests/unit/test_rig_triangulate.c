@@ -30,7 +30,7 @@ static hfc_studio *ring_studio(size_t n, int distort) {
     double z[3] = {-C[0], 1.0 - C[1], -C[2]}, zn = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
     for (int r = 0; r < 3; r++) z[r] /= zn;
     double up[3] = {0, -1, 0}, x[3] = {up[1] * z[2] - up[2] * z[1], up[2] * z[0] - up[0] * z[2],
-                                        up[0] * z[1] - up[1] * z[0]};
+                                       up[0] * z[1] - up[1] * z[0]};
     double xn = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
     for (int r = 0; r < 3; r++) x[r] /= xn;
     double y[3] = {z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]};
@@ -79,8 +79,8 @@ static void test_point_synthetic(void **state) {
   assert_int_equal(p.n_inliers, 6);
   double err = sqrt((p.X[0] - X[0]) * (p.X[0] - X[0]) + (p.X[1] - X[1]) * (p.X[1] - X[1]) +
                     (p.X[2] - X[2]) * (p.X[2] - X[2]));
-  printf("2 outliers of 8 views, 0.5 px noise: error %.2f mm, %d inliers, rms %.2f px\n",
-         1e3 * err, p.n_inliers, p.rms_px);
+  printf("2 outliers of 8 views, 0.5 px noise: error %.2f mm, %d inliers, rms %.2f px\n", 1e3 * err,
+         p.n_inliers, p.rms_px);
   assert_true(err < 3e-3);
   /* low confidences are ignored; one view is not enough */
   for (size_t k = 1; k < 8; k++) obs[k].confidence = 0.1;
@@ -174,8 +174,8 @@ static void test_scan_frames(void **state) {
   o.n_board_frames = 0;
   o.ssaa = 1;
   o.seed = 7;
-  printf("synth: %d cameras %dx%d, keypoint noise %.2f px, %d scan frames\n", o.n_cameras,
-         o.width, o.height, o.keypoint_noise, o.n_scan_frames);
+  printf("synth: %d cameras %dx%d, keypoint noise %.2f px, %d scan frames\n", o.n_cameras, o.width,
+         o.height, o.keypoint_noise, o.n_scan_frames);
   assert_true(o.keypoint_noise >= 1.0); /* the noisy keypoints of the criterion */
   HFC_ASSERT_OK(hfc_synth_run(&o));
   snprintf(scan, sizeof scan, "%s/scan", dir);
@@ -204,11 +204,12 @@ static void test_scan_frames(void **state) {
   int nall = 0;
   for (int i = 0; i < HFC_TRI_N_POINTS; i++) {
     if (p[i].n_inliers == 0) continue;
-    for (int r = 0; r < 3; r++) s2 += (p[i].X[r] - gt[0][3 * i + r]) * (p[i].X[r] - gt[0][3 * i + r]);
+    for (int r = 0; r < 3; r++)
+      s2 += (p[i].X[r] - gt[0][3 * i + r]) * (p[i].X[r] - gt[0][3 * i + r]);
     nall++;
   }
-  printf("scan frame 0: all points RMS %.2f cm over %d of %d points\n", 100 * sqrt(s2 / nall),
-         nall, HFC_TRI_N_POINTS);
+  printf("scan frame 0: all points RMS %.2f cm over %d of %d points\n", 100 * sqrt(s2 / nall), nall,
+         HFC_TRI_N_POINTS);
   assert_true(nall >= 120);
   /* three frames, the turntable undone with a GT fit (test only) */
   double T[36];
@@ -217,8 +218,8 @@ static void test_scan_frames(void **state) {
   const int64_t frames[3] = {0, 1, 2};
   HFC_ASSERT_OK(hfc_tri_frames(s, "gt/keypoints", frames, 3, T, NULL, p));
   double rms3 = joint_rms(p, gt[0], &used, &mx);
-  printf("scan frames 0-2 averaged: joint RMS %.2f cm (max %.2f cm) over %d joints\n",
-         100 * rms3, 100 * mx, used);
+  printf("scan frames 0-2 averaged: joint RMS %.2f cm (max %.2f cm) over %d joints\n", 100 * rms3,
+         100 * mx, used);
   assert_int_equal(used, 14);
   assert_true(rms3 < 0.02);
   /* the 27 tracking landmarks' points are all there */
