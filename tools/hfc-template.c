@@ -10,15 +10,19 @@
 #include "core/hfc_error.h"
 #include "core/hfc_log.h"
 #include "geom/hfc_mesh.h"
+#include "core/hfc_image.h"
+#include "io/hfc_image_io.h"
 #include "io/hfc_meshio.h"
+#include "render/hfc_raster.h"
+#include "render/hfc_render.h"
 #include "io/hfc_studio.h"
 #include "recon/hfc_template.h"
 
 static struct cmdline {
-  const char *studio, *frames, *masks, *cloud, *output, *reference;
+  const char *studio, *frames, *masks, *cloud, *output, *reference, *preview;
   int vertices, depth, hull_margin, no_colour;
   double samples_per_node, point_weight, turntable;
-} cmd = {NULL, "0", "masks", NULL, NULL, NULL, 5000, 9, 2, 0, 1.5, 4.0, 0.0};
+} cmd = {NULL, "0", "masks", NULL, NULL, NULL, NULL, 5000, 9, 2, 0, 1.5, 4.0, 0.0};
 
 static const hfc_opt OPTS[] = {
     {"studio", 0, HFC_OPT_STRING, &cmd.studio, "DIR", "studio folder (calib/, images/, masks); required", NULL, 0, 0},
@@ -33,6 +37,7 @@ static const hfc_opt OPTS[] = {
     {"turntable", 0, HFC_OPT_DOUBLE, &cmd.turntable, "DEG", "frame f is the first frame turned by (f - first) DEG about the vertical axis through the world origin (default 0: a fixed actor)", NULL, -360, 360},
     {"no-colour", 0, HFC_OPT_FLAG, &cmd.no_colour, NULL, "skip the per-vertex colour", NULL, 0, 0},
     {"reference", 0, HFC_OPT_STRING, &cmd.reference, "MESH", "evaluation: print the two-sided surface (Chamfer) distance to this mesh", NULL, 0, 0},
+    {"preview", 0, HFC_OPT_STRING, &cmd.preview, "PNG", "also write a picture: shaded grey and coloured, from the first camera and a quarter turn round", NULL, 0, 0},
     {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT", "output mesh (.ply binary with vertex colours, or .obj); required", NULL, 0, 0},
     {0}};
 
@@ -86,6 +91,92 @@ static int parse_frames(const char *s, int64_t **out, size_t *n) {
   }
   *out = f;
   return 0;
+}
+
+/* The template seen by camera cam of the first frame: grey shaded and with its colours, two
+ * panels side by side, over white. */
+static int render_panels(const hfc_studio *s, size_t cam, const hfc_template_frame *fr,
+                         const hfc_mesh *m, hfc_image *sheet, int x0) {
+  const hfc_studio_camera *c = &s->cameras[cam];
+  double R[9], t[3];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      R[3 * i + j] = 0;
+      for (int k = 0; k < 3; k++) R[3 * i + j] += c->R[3 * i + k] * fr->R[3 * k + j];
+    }
+    t[i] = c->t[i];
+    for (int k = 0; k < 3; k++) t[i] += c->R[3 * i + k] * fr->t[k];
+  }
+  hfc_raster_camera rc_cam;
+  HFC_FORWARD_IF_ERROR(hfc_raster_camera_from_intrinsics(&c->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
+                                                        c->name, &rc_cam));
+  const int ss = 2;
+  hfc_raster *r = NULL;
+  hfc_image *fg = NULL;
+  float *grey = NULL;
+  int rc = 0;
+  hfc_raster_mesh rm;
+  HFC_CHECK_GOTO(rc, hfc_raster_mesh_from_mesh(m, "template", &rm), out);
+  HFC_CHECK_GOTO(rc, hfc_raster_create(ss * c->width, ss * c->height, &r), out);
+  HFC_CHECK_GOTO(rc, hfc_image_create(c->width, c->height, 4, HFC_PIXEL_F32, &fg), out);
+  HFC_NEW_ARRAY(grey, 3 * m->n_vertices);
+  if (!grey) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
+  for (size_t i = 0; i < 3 * m->n_vertices; i++) grey[i] = 0.75f;
+  /* A key light from above and the front, the same on every channel. */
+  double sh[27] = {0};
+  for (int ch = 0; ch < 3; ch++) {
+    sh[9 * ch] = 0.75;
+    sh[9 * ch + 1] = 0.25;
+    sh[9 * ch + 2] = 0.2;
+    sh[9 * ch + 3] = 0.1;
+  }
+  for (int panel = 0; panel < 2; panel++) {
+    hfc_render_albedo alb = {NULL, NULL, NULL, HFC_TEX_CLAMP};
+    if (panel == 0)
+      alb.colors_f = grey;
+    else
+      alb.colors = m->colors;
+    HFC_CHECK_GOTO(rc, hfc_render_shaded(r, &rm, &rc_cam, &alb, sh, ss, fg, "template"), out);
+    for (int y = 0; y < c->height && y < sheet->height; y++) {
+      const float *src = hfc_image_row(fg, y);
+      uint8_t *dst = hfc_image_row(sheet, y);
+      for (int x = 0; x < c->width; x++) {
+        int X = x0 + panel * c->width + x;
+        if (X >= sheet->width) break;
+        for (int k = 0; k < 3; k++) {
+          double a = src[4 * x + 3], v = a * src[4 * x + k] + (1 - a) * 1.0;
+          v = v < 0 ? 0 : v > 1 ? 1 : v;
+          dst[3 * X + k] = (uint8_t)lround(255 * v);
+        }
+      }
+    }
+  }
+out:
+  hfc_raster_free(r);
+  hfc_image_free(fg);
+  free(grey);
+  return rc;
+}
+
+static int write_preview(const char *path, const hfc_studio *s, const hfc_template_frame *fr,
+                         const hfc_mesh *m) {
+  size_t cams[2] = {0, s->n_cameras / 4};
+  int n = s->n_cameras >= 4 ? 2 : 1, w = 0, h = 0;
+  for (int i = 0; i < n; i++) {
+    w += 2 * s->cameras[cams[i]].width;
+    if (s->cameras[cams[i]].height > h) h = s->cameras[cams[i]].height;
+  }
+  hfc_image *sheet = NULL;
+  HFC_FORWARD_IF_ERROR(hfc_image_create(w, h, 3, HFC_PIXEL_U8, &sheet));
+  memset(sheet->data, 255, sheet->stride * (size_t)h);
+  int rc = 0, x0 = 0;
+  for (int i = 0; i < n && rc == 0; i++) {
+    rc = render_panels(s, cams[i], fr, m, sheet, x0);
+    x0 += 2 * s->cameras[cams[i]].width;
+  }
+  if (rc == 0) rc = hfc_image_write(path, sheet, NULL);
+  hfc_image_free(sheet);
+  return rc;
 }
 
 int main(int argc, char **argv) {
@@ -160,6 +251,7 @@ int main(int argc, char **argv) {
   hfc_debug("%zu points used, %zu dropped; Poisson %zu vertices %zu faces %zu components; %zu faces trimmed; %zu vertices seen",
             st.n_points, st.n_points_dropped, st.n_poisson_vertices, st.n_poisson_faces,
             st.n_poisson_components, st.n_trimmed_faces, st.n_coloured);
+  if (cmd.preview && o.colour) HFC_CHECK_GOTO(rc, write_preview(cmd.preview, s, &frames[0], tpl), out);
   HFC_CHECK_GOTO(rc, hfc_mesh_write(cmd.output, tpl, NULL), out);
   hfc_info("%s: %zu vertices, %zu faces, %zu component%s, watertight %s, genus %ld, %zu of %zu vertices seen",
           cmd.output, tpl->n_vertices, tpl->n_faces, st.final.n_components,

@@ -3,10 +3,14 @@
 #include "shim/hfc_pcl_poisson_shim.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <vector>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -16,6 +20,37 @@ extern "C" {
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 }
+
+namespace {
+
+// PoissonRecon (PCL's 3rdparty/poisson4) printf()s diagnostics such as "Vertex pair not in
+// list" to stdout, which a library must never write to: stdout goes to /dev/null for the
+// duration of the call (the repair in recon/hfc_meshclean handles what those messages
+// report). Not thread-safe with other stdout writers; tools reconstruct on one thread.
+class StdoutMute {
+ public:
+  StdoutMute() {
+    std::fflush(stdout);
+    saved_ = dup(1);
+    int null = open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0) dup2(null, 1);
+    if (null >= 0) close(null);
+  }
+  ~StdoutMute() {
+    std::fflush(stdout);
+    if (saved_ >= 0) {
+      dup2(saved_, 1);
+      close(saved_);
+    }
+  }
+  StdoutMute(const StdoutMute &) = delete;
+  StdoutMute &operator=(const StdoutMute &) = delete;
+
+ private:
+  int saved_;
+};
+
+}  // namespace
 
 extern "C" hfc_poisson_opts hfc_poisson_opts_default(void) {
   hfc_poisson_opts o;
@@ -73,7 +108,10 @@ extern "C" int hfc_poisson_reconstruct(const float *xyz, const float *normals, s
     poisson.setInputCloud(cloud);
     pcl::PointCloud<pcl::PointNormal> verts;
     std::vector<pcl::Vertices> polys;
-    poisson.reconstruct(verts, polys);
+    {
+      StdoutMute mute;
+      poisson.reconstruct(verts, polys);
+    }
     size_t nt = 0;
     for (const pcl::Vertices &p : polys)
       if (p.vertices.size() >= 3) nt += p.vertices.size() - 2;
