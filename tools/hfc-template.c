@@ -260,15 +260,19 @@ int main(int argc, char **argv) {
   if (ref) {
     hfc_mesh *reft = NULL;
     HFC_CHECK_GOTO(rc, hfc_mesh_triangulate(ref, &reft), out);
-    hfc_surface_distance d;
-    rc = hfc_template_surface_distance(tpl, reft, 50000, 1, &d);
+    hfc_surface_distance d, dv;
+    rc = hfc_template_surface_distance(tpl, reft, 50000, 1, NULL, NULL, 0, &d);
+    if (rc == 0) rc = hfc_template_surface_distance(tpl, reft, 50000, 1, s, frames, n_frames, &dv);
     hfc_mesh_free(reft);
     if (rc < 0) goto out;
-    hfc_log(HFC_LOG_INFO,
-            "%s vs %s: chamfer %.2f mm (template->reference mean %.2f p95 %.2f max %.2f; "
-            "reference->template mean %.2f p95 %.2f max %.2f)",
-            cmd.output, cmd.reference, 1e3 * d.chamfer, 1e3 * d.mean_ab, 1e3 * d.p95_ab,
-            1e3 * d.max_ab, 1e3 * d.mean_ba, 1e3 * d.p95_ba, 1e3 * d.max_ba);
+    hfc_info("%s vs %s: chamfer %.2f mm (template->reference mean %.2f p95 %.2f max %.2f; "
+             "reference->template mean %.2f p95 %.2f max %.2f)",
+             cmd.output, cmd.reference, 1e3 * d.chamfer, 1e3 * d.mean_ab, 1e3 * d.p95_ab,
+             1e3 * d.max_ab, 1e3 * d.mean_ba, 1e3 * d.p95_ba, 1e3 * d.max_ba);
+    hfc_info("%s vs %s seen by the cameras: chamfer %.2f mm (reference->template mean %.2f "
+             "p95 %.2f max %.2f over %zu of 50000 samples)",
+             cmd.output, cmd.reference, 1e3 * dv.chamfer, 1e3 * dv.mean_ba, 1e3 * dv.p95_ba,
+             1e3 * dv.max_ba, dv.n_ba);
   }
 out:
   free(clouds);

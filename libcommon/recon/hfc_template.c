@@ -465,9 +465,91 @@ static int cmp_double(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
-/* Mean, p95 and max distance from n area-uniform samples of a to b. */
-static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed, double *mean,
-                    double *p95, double *mx) {
+/* Visibility of points of the reference surface: the reference drawn by every camera of every
+ * frame; a point is seen when it projects into an image within HFC_TEMPLATE_VIS_TOL of the
+ * z-buffer depth there. */
+#define HFC_TEMPLATE_VIS_TOL 0.005
+typedef struct vis_view {
+  hfc_raster_camera cam;
+  int w, h;
+  float *depth; /* owned [w h] */
+} vis_view;
+typedef struct vis_set {
+  vis_view *v;
+  size_t n;
+} vis_set;
+
+static void vis_free(vis_set *vs) {
+  if (vs->v)
+    for (size_t i = 0; i < vs->n; i++) free(vs->v[i].depth);
+  free(vs->v);
+}
+
+static int vis_build(const hfc_studio *s, const hfc_template_frame *frames, size_t n_frames,
+                     const hfc_mesh *ref, vis_set *vs) {
+  memset(vs, 0, sizeof *vs);
+  hfc_raster_mesh rm;
+  HFC_FORWARD_IF_ERROR(hfc_raster_mesh_from_mesh(ref, "reference", &rm));
+  rm.normals = NULL;
+  rm.uvs = NULL;
+  HFC_NEW_ZEROED(vs->v, n_frames * s->n_cameras);
+  if (!vs->v) return hfc_error_set(HFC_ENOMEM, "out of memory");
+  hfc_raster *r = NULL;
+  int rc = 0;
+  for (size_t fi = 0; fi < n_frames; fi++)
+    for (size_t c = 0; c < s->n_cameras; c++) {
+      const hfc_studio_camera *cam = &s->cameras[c];
+      const hfc_template_frame *fr = &frames[fi];
+      double R[9], t[3];
+      for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+          R[3 * i + j] = 0;
+          for (int k = 0; k < 3; k++) R[3 * i + j] += cam->R[3 * i + k] * fr->R[3 * k + j];
+        }
+        t[i] = cam->t[i];
+        for (int k = 0; k < 3; k++) t[i] += cam->R[3 * i + k] * fr->t[k];
+      }
+      vis_view *v = &vs->v[vs->n];
+      HFC_CHECK_GOTO(rc, hfc_raster_camera_from_intrinsics(&cam->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
+                                                          cam->name, &v->cam),
+                     out);
+      hfc_raster_free(r);
+      r = NULL;
+      HFC_CHECK_GOTO(rc, hfc_raster_create(cam->width, cam->height, &r), out);
+      HFC_CHECK_GOTO(rc, hfc_raster_draw(r, &rm, &v->cam, "reference"), out);
+      v->w = cam->width;
+      v->h = cam->height;
+      HFC_NEW_ARRAY(v->depth, (size_t)v->w * (size_t)v->h);
+      if (!v->depth) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
+      memcpy(v->depth, hfc_raster_depth(r), (size_t)v->w * (size_t)v->h * sizeof *v->depth);
+      vs->n++;
+    }
+out:
+  hfc_raster_free(r);
+  return rc;
+}
+
+static int vis_seen(const vis_set *vs, const double p[3]) {
+  for (size_t i = 0; i < vs->n; i++) {
+    const vis_view *v = &vs->v[i];
+    const double *R = v->cam.R, *t = v->cam.t;
+    double x = R[0] * p[0] + R[1] * p[1] + R[2] * p[2] + t[0];
+    double y = R[3] * p[0] + R[4] * p[1] + R[5] * p[2] + t[1];
+    double z = R[6] * p[0] + R[7] * p[1] + R[8] * p[2] + t[2];
+    if (!(z > v->cam.znear)) continue;
+    double u = v->cam.fx * x / z + v->cam.cx, w = v->cam.fy * y / z + v->cam.cy;
+    long px = (long)floor(u), py = (long)floor(w);
+    if (px < 0 || py < 0 || px >= v->w || py >= v->h) continue;
+    if (z <= (double)v->depth[(size_t)py * (size_t)v->w + (size_t)px] + HFC_TEMPLATE_VIS_TOL)
+      return 1;
+  }
+  return 0;
+}
+
+/* Mean, p95 and max distance from n area-uniform samples of a to b; with vs, only the samples
+ * vs sees count (n are drawn either way). */
+static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed,
+                    const vis_set *vs, double *mean, double *p95, double *mx, size_t *n_used) {
   double *cum = NULL, *d = NULL;
   int rc = 0;
   HFC_NEW_ARRAY(cum, a->n_faces + 1);
@@ -490,6 +572,7 @@ static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed,
   }
   uint64_t st = seed;
   double sum = 0;
+  size_t m = 0;
   for (size_t i = 0; i < n; i++) {
     double u = hfc_rng_unit(hfc_rng_splitmix64(&st)) * total;
     size_t lo = 0, hi = a->n_faces - 1;
@@ -506,13 +589,16 @@ static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed,
     for (int k = 0; k < 3; k++)
       p[k] = (1 - r1) * a->positions[3 * T[0] + k] + r1 * (1 - r2) * a->positions[3 * T[1] + k] +
              r1 * r2 * a->positions[3 * T[2] + k];
-    d[i] = tgrid_dist(gb, p);
-    sum += d[i];
+    if (vs && !vis_seen(vs, p)) continue;
+    d[m] = tgrid_dist(gb, p);
+    sum += d[m++];
   }
-  *mean = sum / (double)n;
-  qsort(d, n, sizeof *d, cmp_double);
-  *p95 = d[(size_t)(0.95 * (double)(n - 1))];
-  *mx = d[n - 1];
+  *n_used = m;
+  if (m == 0) HFC_FAIL_GOTO(rc, out, HFC_EINVAL, "surface distance: no sample is visible");
+  *mean = sum / (double)m;
+  qsort(d, m, sizeof *d, cmp_double);
+  *p95 = d[(size_t)(0.95 * (double)(m - 1))];
+  *mx = d[m - 1];
 out:
   free(cum);
   free(d);
@@ -520,7 +606,9 @@ out:
 }
 
 int hfc_template_surface_distance(const hfc_mesh *a, const hfc_mesh *b, size_t n_samples,
-                                  uint64_t seed, hfc_surface_distance *out) {
+                                  uint64_t seed, const hfc_studio *s,
+                                  const hfc_template_frame *frames, size_t n_frames,
+                                  hfc_surface_distance *out) {
   memset(out, 0, sizeof *out);
   HFC_RETURN_ERROR_IF(n_samples == 0, HFC_EINVAL, "surface distance: no samples");
   for (int i = 0; i < 2; i++) {
@@ -531,17 +619,22 @@ int hfc_template_surface_distance(const hfc_mesh *a, const hfc_mesh *b, size_t n
                           "surface distance: face %zu is not a triangle", f);
   }
   tgrid ga = {0}, gb = {0};
+  vis_set vs = {NULL, 0};
+  if (s && n_frames) HFC_FORWARD_IF_ERROR(vis_build(s, frames, n_frames, b, &vs));
   int rc = tgrid_build(a, &ga);
   if (rc == 0) rc = tgrid_build(b, &gb);
   if (rc < 0) {
     tgrid_free(&ga);
     tgrid_free(&gb);
+    vis_free(&vs);
     return hfc_error_set(HFC_ENOMEM, "surface distance: out of memory");
   }
-  rc = one_side(a, &gb, n_samples, seed, &out->mean_ab, &out->p95_ab, &out->max_ab);
+  size_t na = 0;
+  rc = one_side(a, &gb, n_samples, seed, NULL, &out->mean_ab, &out->p95_ab, &out->max_ab, &na);
   if (rc == 0)
-    rc = one_side(b, &ga, n_samples, seed ^ 0x9e3779b97f4a7c15ULL, &out->mean_ba, &out->p95_ba,
-                  &out->max_ba);
+    rc = one_side(b, &ga, n_samples, seed ^ 0x9e3779b97f4a7c15ULL, vs.n ? &vs : NULL,
+                  &out->mean_ba, &out->p95_ba, &out->max_ba, &out->n_ba);
+  vis_free(&vs);
   out->chamfer = 0.5 * (out->mean_ab + out->mean_ba);
   tgrid_free(&ga);
   tgrid_free(&gb);

@@ -75,11 +75,17 @@ int hfc_template_colour(const hfc_studio *s, const char *masks_subdir,
 /* Surface distance between two triangle meshes, for evaluation: n_samples points drawn
  * uniformly by area on each (deterministic for seed), exact point-to-triangle distances to
  * the other surface (uniform grid over its triangles). mean_ab: mean distance from a's
- * samples to b; chamfer = (mean_ab + mean_ba) / 2; p95 and max over both sides. */
+ * samples to b; chamfer = (mean_ab + mean_ba) / 2; p95 and max of each side.
+ * When s is not NULL, b is the reference in template coordinates and only b's samples that
+ * some camera of some frame sees (within 5 mm of b's own z-buffer) count for the b -> a side:
+ * surface no camera sees (legs under a skirt) cannot be scanned. n_ba: samples used. */
 typedef struct hfc_surface_distance {
   double mean_ab, mean_ba, chamfer, p95_ab, p95_ba, max_ab, max_ba;
+  size_t n_ba;
 } hfc_surface_distance;
 int hfc_template_surface_distance(const hfc_mesh *a, const hfc_mesh *b, size_t n_samples,
-                                  uint64_t seed, hfc_surface_distance *out);
+                                  uint64_t seed, const hfc_studio *s,
+                                  const hfc_template_frame *frames, size_t n_frames,
+                                  hfc_surface_distance *out);
 
 #endif
