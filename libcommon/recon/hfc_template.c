@@ -99,8 +99,9 @@ int hfc_template_build(const hfc_studio *s, const char *masks_subdir,
   st->n_points = n;
   if (n < 100)
     HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
-                  "%s: %zu of %zu points are inside the visual hull of %s (at least 100 needed)",
-                  cloud_label, n, cloud->n_vertices, masks_subdir);
+                  "%s: %zu of %zu points are inside the visual hull of %s (at least 100 needed)%s",
+                  cloud_label, n, cloud->n_vertices, masks_subdir,
+                  n_frames > 1 ? "; if the actor turns between frames, give --turntable" : "");
   size_t pnv = 0, pnt = 0;
   HFC_CHECK_GOTO(rc, hfc_poisson_reconstruct(xyz, nrm, n, &o.poisson, cloud_label, &pv, &pnv, &pt, &pnt),
                  out);
