@@ -25,26 +25,45 @@ static struct cmdline {
 } cmd = {NULL, "0", "masks", NULL, NULL, NULL, NULL, 5000, 9, 2, 0, 1.5, 4.0, 0.0};
 
 static const hfc_opt OPTS[] = {
-    {"studio", 0, HFC_OPT_STRING, &cmd.studio, "DIR", "studio folder (calib/, images/, masks); required", NULL, 0, 0},
-    {"frames", 0, HFC_OPT_STRING, &cmd.frames, "LIST", "scan frames, comma-separated (default 0)", NULL, 0, 0},
-    {"masks", 0, HFC_OPT_STRING, &cmd.masks, "SUBDIR", "mask folder under DIR (default masks; gt/masks for synthetic ground truth)", NULL, 0, 0},
-    {"cloud", 0, HFC_OPT_STRING, &cmd.cloud, "IN.ply", "oriented point cloud (repeatable; one per frame, or all in the first frame's coordinates); required", NULL, 0, 0},
-    {"vertices", 'n', HFC_OPT_INT, &cmd.vertices, "N", "target vertex count (default 5000)", NULL, 4, 1e8},
+    {"studio", 0, HFC_OPT_STRING, &cmd.studio, "DIR",
+     "studio folder (calib/, images/, masks); required", NULL, 0, 0},
+    {"frames", 0, HFC_OPT_STRING, &cmd.frames, "LIST", "scan frames, comma-separated (default 0)",
+     NULL, 0, 0},
+    {"masks", 0, HFC_OPT_STRING, &cmd.masks, "SUBDIR",
+     "mask folder under DIR (default masks; gt/masks for synthetic ground truth)", NULL, 0, 0},
+    {"cloud", 0, HFC_OPT_STRING, &cmd.cloud, "IN.ply",
+     "oriented point cloud (repeatable; one per frame, or all in the first frame's coordinates); "
+     "required",
+     NULL, 0, 0},
+    {"vertices", 'n', HFC_OPT_INT, &cmd.vertices, "N", "target vertex count (default 5000)", NULL,
+     4, 1e8},
     {"depth", 0, HFC_OPT_INT, &cmd.depth, "D", "Poisson octree depth (default 9)", NULL, 4, 12},
-    {"samples-per-node", 0, HFC_OPT_DOUBLE, &cmd.samples_per_node, "S", "Poisson minimum points per leaf (default 1.5; 10-20 for noisy clouds)", NULL, 1, 100},
-    {"point-weight", 0, HFC_OPT_DOUBLE, &cmd.point_weight, "W", "screened Poisson point weight (default 4; 0 unscreened)", NULL, 0, 1000},
-    {"hull-margin", 0, HFC_OPT_INT, &cmd.hull_margin, "PX", "dilate the masks by PX before trimming (default 2)", NULL, 0, 100},
-    {"turntable", 0, HFC_OPT_DOUBLE, &cmd.turntable, "DEG", "frame f is the first frame turned by (f - first) DEG about the vertical axis through the world origin (default 0: a fixed actor)", NULL, -360, 360},
+    {"samples-per-node", 0, HFC_OPT_DOUBLE, &cmd.samples_per_node, "S",
+     "Poisson minimum points per leaf (default 1.5; 10-20 for noisy clouds)", NULL, 1, 100},
+    {"point-weight", 0, HFC_OPT_DOUBLE, &cmd.point_weight, "W",
+     "screened Poisson point weight (default 4; 0 unscreened)", NULL, 0, 1000},
+    {"hull-margin", 0, HFC_OPT_INT, &cmd.hull_margin, "PX",
+     "dilate the masks by PX before trimming (default 2)", NULL, 0, 100},
+    {"turntable", 0, HFC_OPT_DOUBLE, &cmd.turntable, "DEG",
+     "frame f is the first frame turned by (f - first) DEG about the vertical axis through the "
+     "world origin (default 0: a fixed actor)",
+     NULL, -360, 360},
     {"no-colour", 0, HFC_OPT_FLAG, &cmd.no_colour, NULL, "skip the per-vertex colour", NULL, 0, 0},
-    {"reference", 0, HFC_OPT_STRING, &cmd.reference, "MESH", "evaluation: print the two-sided surface (Chamfer) distance to this mesh", NULL, 0, 0},
-    {"preview", 0, HFC_OPT_STRING, &cmd.preview, "PNG", "also write a picture: shaded grey and coloured, from the first camera and a quarter turn round", NULL, 0, 0},
-    {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT", "output mesh (.ply binary with vertex colours, or .obj); required", NULL, 0, 0},
+    {"reference", 0, HFC_OPT_STRING, &cmd.reference, "MESH",
+     "evaluation: print the two-sided surface (Chamfer) distance to this mesh", NULL, 0, 0},
+    {"preview", 0, HFC_OPT_STRING, &cmd.preview, "PNG",
+     "also write a picture: shaded grey and coloured, from the first camera and a quarter turn "
+     "round",
+     NULL, 0, 0},
+    {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT",
+     "output mesh (.ply binary with vertex colours, or .obj); required", NULL, 0, 0},
     {0}};
 
 static const hfc_tool TOOL = {
     "hfc-template",
     "person-specific template mesh from rest-pose scan frames",
-    "hfc-template --studio DIR [--frames LIST] [--masks SUBDIR] --cloud IN.ply [--cloud IN2.ply ...] [--vertices N] -o OUT.ply",
+    "hfc-template --studio DIR [--frames LIST] [--masks SUBDIR] --cloud IN.ply [--cloud IN2.ply "
+    "...] [--vertices N] -o OUT.ply",
     "Poisson surface (PCL) of the oriented cloud(s), largest component, trimmed to the visual\n"
     "hull of every frame and closed again, QEM-decimated to N vertices, coloured per vertex\n"
     "from the images (z-buffer visibility, view-angle weights, masks). The output is a\n"
@@ -83,7 +102,8 @@ static int parse_frames(const char *s, int64_t **out, size_t *n) {
     long long v = strtoll(p, &end, 10);
     if (end == p || v < 0 || v > 999999 || (*end && *end != ',')) {
       free(f);
-      return hfc_error_set(HFC_EINVAL, "--frames: \"%s\" is not a comma-separated list of frame numbers", s);
+      return hfc_error_set(HFC_EINVAL,
+                           "--frames: \"%s\" is not a comma-separated list of frame numbers", s);
     }
     f[(*n)++] = v;
     if (!*end) break;
@@ -108,8 +128,8 @@ static int render_panels(const hfc_studio *s, size_t cam, const hfc_template_fra
     for (int k = 0; k < 3; k++) t[i] += c->R[3 * i + k] * fr->t[k];
   }
   hfc_raster_camera rc_cam;
-  HFC_FORWARD_IF_ERROR(hfc_raster_camera_from_intrinsics(&c->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
-                                                        c->name, &rc_cam));
+  HFC_FORWARD_IF_ERROR(
+      hfc_raster_camera_from_intrinsics(&c->K, R, t, HFC_RASTER_ZNEAR_DEFAULT, c->name, &rc_cam));
   const int ss = 2;
   hfc_raster *r = NULL;
   hfc_image *fg = NULL;
@@ -188,15 +208,21 @@ int main(int argc, char **argv) {
   hfc_template_frame *frames = NULL;
   hfc_studio *s = NULL;
   hfc_mesh *cloud = NULL, *all = NULL, *tpl = NULL, *ref = NULL;
-  if (!cmd.studio) rc = hfc_error_set(HFC_EINVAL, "no studio given (--studio DIR)");
-  else if (!cmd.output) rc = hfc_error_set(HFC_EINVAL, "no output given (-o OUT)");
-  else if (!cmd.cloud) rc = hfc_error_set(HFC_EINVAL, "no cloud given (--cloud IN.ply)");
+  if (!cmd.studio)
+    rc = hfc_error_set(HFC_EINVAL, "no studio given (--studio DIR)");
+  else if (!cmd.output)
+    rc = hfc_error_set(HFC_EINVAL, "no output given (-o OUT)");
+  else if (!cmd.cloud)
+    rc = hfc_error_set(HFC_EINVAL, "no cloud given (--cloud IN.ply)");
   else if (hfc_mesh_format_from_path(cmd.output) == HFC_MESH_FORMAT_UNKNOWN)
     rc = hfc_error_set(HFC_EINVAL, "%s: unknown mesh format (expected .ply or .obj)", cmd.output);
   if (rc == 0) rc = parse_frames(cmd.frames, &fr, &n_frames);
   if (rc == 0 && collect_clouds(argc, argv, &clouds, &n_clouds) < 0) rc = HFC_ENOMEM;
   if (rc == 0 && n_clouds != 1 && n_clouds != n_frames && n_frames != 1)
-    rc = hfc_error_set(HFC_EINVAL, "%zu clouds for %zu frames (give one per frame, or frames all in the first frame's coordinates)", n_clouds, n_frames);
+    rc = hfc_error_set(HFC_EINVAL,
+                       "%zu clouds for %zu frames (give one per frame, or frames all in the first "
+                       "frame's coordinates)",
+                       n_clouds, n_frames);
   if (rc < 0) {
     free(clouds);
     free(fr);
@@ -222,7 +248,9 @@ int main(int argc, char **argv) {
     if (rc == 0 && read[i]->n_vertices == 0)
       rc = hfc_error_set(HFC_EINVAL, "%s: empty point cloud", clouds[i]);
     if (rc == 0 && !read[i]->normals)
-      rc = hfc_error_set(HFC_EINVAL, "%s: the cloud has no normals (hfc-mvs and hfc-chamfer write them)", clouds[i]);
+      rc = hfc_error_set(HFC_EINVAL,
+                         "%s: the cloud has no normals (hfc-mvs and hfc-chamfer write them)",
+                         clouds[i]);
     if (rc == 0) total += read[i]->n_vertices;
   }
   if (rc == 0) rc = hfc_mesh_create(total, 0, 0, HFC_MESH_NORMALS, &all);
@@ -231,7 +259,8 @@ int main(int argc, char **argv) {
     for (size_t v = 0; v < read[i]->n_vertices; v++, k++)
       for (int r = 0; r < 3; r++) {
         const float *p = read[i]->positions + 3 * v, *q = read[i]->normals + 3 * v;
-        all->positions[3 * k + r] = (float)(f->R[r] * p[0] + f->R[3 + r] * p[1] + f->R[6 + r] * p[2]);
+        all->positions[3 * k + r] =
+            (float)(f->R[r] * p[0] + f->R[3 + r] * p[1] + f->R[6 + r] * p[2]);
         all->normals[3 * k + r] = (float)(f->R[r] * q[0] + f->R[3 + r] * q[1] + f->R[6 + r] * q[2]);
       }
   }
@@ -247,16 +276,22 @@ int main(int argc, char **argv) {
   o.hull_margin_px = cmd.hull_margin;
   o.colour = !cmd.no_colour;
   hfc_template_stats st;
-  HFC_CHECK_GOTO(rc, hfc_template_build(s, cmd.masks, frames, n_frames, all, clouds[0], &o, &tpl, &st), out);
-  hfc_debug("%zu points used, %zu dropped; Poisson %zu vertices %zu faces %zu components; %zu faces trimmed; %zu vertices seen",
-            st.n_points, st.n_points_dropped, st.n_poisson_vertices, st.n_poisson_faces,
-            st.n_poisson_components, st.n_trimmed_faces, st.n_coloured);
-  if (cmd.preview && o.colour) HFC_CHECK_GOTO(rc, write_preview(cmd.preview, s, &frames[0], tpl), out);
+  HFC_CHECK_GOTO(
+      rc, hfc_template_build(s, cmd.masks, frames, n_frames, all, clouds[0], &o, &tpl, &st), out);
+  hfc_debug(
+      "%zu points used, %zu dropped; Poisson %zu vertices %zu faces %zu components; %zu faces "
+      "trimmed; %zu vertices seen",
+      st.n_points, st.n_points_dropped, st.n_poisson_vertices, st.n_poisson_faces,
+      st.n_poisson_components, st.n_trimmed_faces, st.n_coloured);
+  if (cmd.preview && o.colour)
+    HFC_CHECK_GOTO(rc, write_preview(cmd.preview, s, &frames[0], tpl), out);
   HFC_CHECK_GOTO(rc, hfc_mesh_write(cmd.output, tpl, NULL), out);
-  hfc_info("%s: %zu vertices, %zu faces, %zu component%s, watertight %s, genus %ld, %zu of %zu vertices seen",
-          cmd.output, tpl->n_vertices, tpl->n_faces, st.final.n_components,
-          st.final.n_components == 1 ? "" : "s", st.final.watertight ? "yes" : "no",
-          st.final.genus, st.n_coloured, tpl->n_vertices);
+  hfc_info(
+      "%s: %zu vertices, %zu faces, %zu component%s, watertight %s, genus %ld, %zu of %zu vertices "
+      "seen",
+      cmd.output, tpl->n_vertices, tpl->n_faces, st.final.n_components,
+      st.final.n_components == 1 ? "" : "s", st.final.watertight ? "yes" : "no", st.final.genus,
+      st.n_coloured, tpl->n_vertices);
   if (ref) {
     hfc_mesh *reft = NULL;
     HFC_CHECK_GOTO(rc, hfc_mesh_triangulate(ref, &reft), out);
@@ -265,14 +300,16 @@ int main(int argc, char **argv) {
     if (rc == 0) rc = hfc_template_surface_distance(tpl, reft, 50000, 1, s, frames, n_frames, &dv);
     hfc_mesh_free(reft);
     if (rc < 0) goto out;
-    hfc_info("%s vs %s: chamfer %.2f mm (template->reference mean %.2f p95 %.2f max %.2f; "
-             "reference->template mean %.2f p95 %.2f max %.2f)",
-             cmd.output, cmd.reference, 1e3 * d.chamfer, 1e3 * d.mean_ab, 1e3 * d.p95_ab,
-             1e3 * d.max_ab, 1e3 * d.mean_ba, 1e3 * d.p95_ba, 1e3 * d.max_ba);
-    hfc_info("%s vs %s seen by the cameras: chamfer %.2f mm (reference->template mean %.2f "
-             "p95 %.2f max %.2f over %zu of 50000 samples)",
-             cmd.output, cmd.reference, 1e3 * dv.chamfer, 1e3 * dv.mean_ba, 1e3 * dv.p95_ba,
-             1e3 * dv.max_ba, dv.n_ba);
+    hfc_info(
+        "%s vs %s: chamfer %.2f mm (template->reference mean %.2f p95 %.2f max %.2f; "
+        "reference->template mean %.2f p95 %.2f max %.2f)",
+        cmd.output, cmd.reference, 1e3 * d.chamfer, 1e3 * d.mean_ab, 1e3 * d.p95_ab, 1e3 * d.max_ab,
+        1e3 * d.mean_ba, 1e3 * d.p95_ba, 1e3 * d.max_ba);
+    hfc_info(
+        "%s vs %s seen by the cameras: chamfer %.2f mm (reference->template mean %.2f "
+        "p95 %.2f max %.2f over %zu of 50000 samples)",
+        cmd.output, cmd.reference, 1e3 * dv.chamfer, 1e3 * dv.mean_ba, 1e3 * dv.p95_ba,
+        1e3 * dv.max_ba, dv.n_ba);
   }
 out:
   free(clouds);

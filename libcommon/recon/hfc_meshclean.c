@@ -187,8 +187,8 @@ int hfc_meshclean_check(const hfc_mesh *m, const char *label, hfc_meshclean_repo
   }
   r->euler = (long)nv - (long)r->n_edges + (long)nt;
   r->watertight = nt > 0 && !r->n_boundary_edges && !r->n_nonmanifold_edges &&
-                  !r->n_misoriented_edges && !r->n_nonmanifold_vertices &&
-                  !r->n_unused_vertices && !r->n_degenerate_faces;
+                  !r->n_misoriented_edges && !r->n_nonmanifold_vertices && !r->n_unused_vertices &&
+                  !r->n_degenerate_faces;
   if (r->watertight) r->genus = (2 * (long)r->n_components - r->euler) / 2;
 out:
   free(und);
@@ -220,8 +220,7 @@ void hfc_meshclean_report_str(const hfc_meshclean_report *r, char *buf, size_t c
   int any = 0;
   for (size_t i = 0; i < sizeof items / sizeof *items; i++) {
     if (!items[i].v || n < 0 || (size_t)n >= cap) continue;
-    n += snprintf(buf + n, cap - (size_t)n, "%s %zu %s", any ? "," : "", items[i].v,
-                  items[i].what);
+    n += snprintf(buf + n, cap - (size_t)n, "%s %zu %s", any ? "," : "", items[i].v, items[i].what);
     any = 1;
   }
   if (!any && n >= 0 && (size_t)n < cap) snprintf(buf + n, cap - (size_t)n, " no faces");
@@ -463,7 +462,8 @@ static int repair_and_fill(const float *P, size_t nv, const uint32_t *F, size_t 
     for (uint32_t w = (uint32_t)v; !seen[w]; w = next[w]) {
       seen[w] = 1;
       L++;
-      if (next[w] == UINT32_MAX) HFC_FAIL_GOTO(rc, out, HFC_EINTERNAL, "hole filling: open boundary");
+      if (next[w] == UINT32_MAX)
+        HFC_FAIL_GOTO(rc, out, HFC_EINTERNAL, "hole filling: open boundary");
     }
     add_v += L > 3;
     add_t += L > 3 ? L : 1;

@@ -22,17 +22,17 @@
 
 typedef struct hfc_meshclean_report {
   size_t n_vertices, n_faces, n_edges;
-  size_t n_components;          /* face components connected through shared edges */
-  size_t n_boundary_edges;      /* edges with 1 face */
-  size_t n_nonmanifold_edges;   /* edges with > 2 faces */
-  size_t n_misoriented_edges;   /* 2-face edges used twice in the same direction */
+  size_t n_components;           /* face components connected through shared edges */
+  size_t n_boundary_edges;       /* edges with 1 face */
+  size_t n_nonmanifold_edges;    /* edges with > 2 faces */
+  size_t n_misoriented_edges;    /* 2-face edges used twice in the same direction */
   size_t n_nonmanifold_vertices; /* vertices whose faces are not one fan */
-  size_t n_unused_vertices;     /* vertices of no face */
-  size_t n_degenerate_faces;    /* faces repeating a vertex index */
-  long euler;                   /* V - E + F */
-  long genus;                   /* (2 C - euler) / 2 when watertight, else -1 */
-  double signed_volume;         /* divergence theorem; > 0 for outward orientation */
-  int watertight;               /* 1 when every count above that must be 0 is 0 */
+  size_t n_unused_vertices;      /* vertices of no face */
+  size_t n_degenerate_faces;     /* faces repeating a vertex index */
+  long euler;                    /* V - E + F */
+  long genus;                    /* (2 C - euler) / 2 when watertight, else -1 */
+  double signed_volume;          /* divergence theorem; > 0 for outward orientation */
+  int watertight;                /* 1 when every count above that must be 0 is 0 */
 } hfc_meshclean_report;
 
 /* Checks m (a triangle mesh; HFC_EINVAL naming label otherwise) and fills *r. The mesh need

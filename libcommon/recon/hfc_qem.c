@@ -33,12 +33,12 @@ typedef struct flist {
 
 typedef struct qem {
   size_t nv, nt, n_alive;
-  double *pos;    /* [3 nv] */
-  double *Q;      /* [10 nv] */
-  uint32_t *tri;  /* [3 nt] */
+  double *pos;   /* [3 nv] */
+  double *Q;     /* [10 nv] */
+  uint32_t *tri; /* [3 nt] */
   uint8_t *f_alive, *v_alive;
-  uint32_t *ver;  /* [nv] */
-  flist *vf;      /* [nv] */
+  uint32_t *ver; /* [nv] */
+  flist *vf;     /* [nv] */
   entry *heap;
   size_t n_heap, cap_heap;
   double cos_max;
@@ -244,7 +244,8 @@ static int try_collapse(qem *q, const entry *e) {
     if (!q->f_alive[f]) continue;
     const uint32_t *t = q->tri + 3 * f;
     if (t[0] != v && t[1] != v && t[2] != v) continue;
-    if (n_shared < 2) opp[n_shared] = t[0] != u && t[0] != v ? t[0] : t[1] != u && t[1] != v ? t[1] : t[2];
+    if (n_shared < 2)
+      opp[n_shared] = t[0] != u && t[0] != v ? t[0] : t[1] != u && t[1] != v ? t[1] : t[2];
     n_shared++;
   }
   if (n_shared != 2 || opp[0] == opp[1]) return 0;
@@ -318,8 +319,8 @@ int hfc_qem_decimate(const hfc_mesh *m, const hfc_qem_opts *opts, const char *la
                       "%s: normal turn limit %g is not in (0, 180) degrees", label,
                       o.max_normal_turn_deg);
   for (size_t f = 0; f < m->n_faces; f++)
-    HFC_RETURN_ERROR_IF(hfc_mesh_face_size(m, f) != 3, HFC_EINVAL,
-                        "%s: face %zu is not a triangle", label, f);
+    HFC_RETURN_ERROR_IF(hfc_mesh_face_size(m, f) != 3, HFC_EINVAL, "%s: face %zu is not a triangle",
+                        label, f);
   qem q;
   memset(&q, 0, sizeof q);
   int rc = 0;
@@ -356,7 +357,8 @@ int hfc_qem_decimate(const hfc_mesh *m, const hfc_qem_opts *opts, const char *la
     /* Plane quadric weighted by the face area (len / 2). */
     double a = n[0] / len, b = n[1] / len, c = n[2] / len;
     double d = -(a * q.pos[3 * t[0]] + b * q.pos[3 * t[0] + 1] + c * q.pos[3 * t[0] + 2]);
-    double w = 0.5 * len, K[10] = {a * a, a * b, a * c, a * d, b * b, b * c, b * d, c * c, c * d, d * d};
+    double w = 0.5 * len,
+           K[10] = {a * a, a * b, a * c, a * d, b * b, b * c, b * d, c * c, c * d, d * d};
     for (int k = 0; k < 3; k++)
       for (int j = 0; j < 10; j++) q.Q[10 * t[k] + j] += w * K[j];
   }

@@ -75,8 +75,9 @@ int hfc_template_build(const hfc_studio *s, const char *masks_subdir,
   HFC_NEW_ARRAY(nrm, 3 * cloud->n_vertices);
   if (!H.h || !xyz || !nrm) HFC_FAIL_GOTO(rc, out, HFC_ENOMEM, "out of memory");
   for (size_t i = 0; i < n_frames; i++)
-    HFC_CHECK_GOTO(rc, hfc_hull_create(s, masks_subdir, frames[i].frame, o.hull_margin_px,
-                                       o.hull_min_views, &H.h[i]),
+    HFC_CHECK_GOTO(rc,
+                   hfc_hull_create(s, masks_subdir, frames[i].frame, o.hull_margin_px,
+                                   o.hull_min_views, &H.h[i]),
                    out);
   /* Points outside the hull are MVS outliers; dropping them before Poisson keeps them from
    * growing blobs that the trim would have to cut off. */
@@ -85,8 +86,8 @@ int hfc_template_build(const hfc_studio *s, const char *masks_subdir,
     const float *p = cloud->positions + 3 * i, *q = cloud->normals + 3 * i;
     double X[3] = {p[0], p[1], p[2]};
     double len = sqrt((double)q[0] * q[0] + (double)q[1] * q[1] + (double)q[2] * q[2]);
-    if (!isfinite(X[0]) || !isfinite(X[1]) || !isfinite(X[2]) || !(len > 1e-12) ||
-        !isfinite(len) || !inside_all(&H, X)) {
+    if (!isfinite(X[0]) || !isfinite(X[1]) || !isfinite(X[2]) || !(len > 1e-12) || !isfinite(len) ||
+        !inside_all(&H, X)) {
       st->n_points_dropped++;
       continue;
     }
@@ -103,8 +104,8 @@ int hfc_template_build(const hfc_studio *s, const char *masks_subdir,
                   cloud_label, n, cloud->n_vertices, masks_subdir,
                   n_frames > 1 ? "; if the actor turns between frames, give --turntable" : "");
   size_t pnv = 0, pnt = 0;
-  HFC_CHECK_GOTO(rc, hfc_poisson_reconstruct(xyz, nrm, n, &o.poisson, cloud_label, &pv, &pnv, &pt, &pnt),
-                 out);
+  HFC_CHECK_GOTO(
+      rc, hfc_poisson_reconstruct(xyz, nrm, n, &o.poisson, cloud_label, &pv, &pnv, &pt, &pnt), out);
   st->n_poisson_vertices = pnv;
   st->n_poisson_faces = pnt;
   HFC_CHECK_GOTO(rc, hfc_meshclean_from_arrays(pv, pnv, pt, pnt, &a), out);
@@ -115,8 +116,7 @@ int hfc_template_build(const hfc_studio *s, const char *masks_subdir,
   hfc_mesh_free(b);
   b = NULL;
   HFC_CHECK_GOTO(rc, hfc_meshclean_orient_outward(a), out);
-  hfc_debug("poisson: %zu vertices, %zu faces, %zu components", pnv, pnt,
-            st->n_poisson_components);
+  hfc_debug("poisson: %zu vertices, %zu faces, %zu components", pnv, pnt, st->n_poisson_components);
   HFC_CHECK_GOTO(rc, hfc_meshclean_trim(a, inside_all, &H, cloud_label, &b, &st->n_trimmed_faces),
                  out);
   hfc_mesh_free(a);
@@ -142,8 +142,9 @@ int hfc_template_build(const hfc_studio *s, const char *masks_subdir,
   rm.normals = NULL;
   HFC_CHECK_GOTO(rc, hfc_raster_vertex_normals(&rm, a->normals), out);
   if (o.colour)
-    HFC_CHECK_GOTO(rc, hfc_template_colour(s, masks_subdir, frames, n_frames, o.colour_min_cos,
-                                           o.colour_power, a, &st->n_coloured),
+    HFC_CHECK_GOTO(rc,
+                   hfc_template_colour(s, masks_subdir, frames, n_frames, o.colour_min_cos,
+                                       o.colour_power, a, &st->n_coloured),
                    out);
   *out = a;
   a = NULL;
@@ -214,14 +215,16 @@ int hfc_template_colour(const hfc_studio *s, const char *masks_subdir,
       }
       for (int i = 0; i < 3; i++) C[i] = -(R[i] * t[0] + R[3 + i] * t[1] + R[6 + i] * t[2]);
       hfc_raster_camera rc_cam;
-      HFC_CHECK_GOTO(rc, hfc_raster_camera_from_intrinsics(&cam->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
-                                                          cam->name, &rc_cam),
+      HFC_CHECK_GOTO(rc,
+                     hfc_raster_camera_from_intrinsics(&cam->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
+                                                       cam->name, &rc_cam),
                      out);
       hfc_raster_free(r);
       r = NULL;
       HFC_CHECK_GOTO(rc, hfc_raster_create(cam->width, cam->height, &r), out);
       HFC_CHECK_GOTO(rc, hfc_raster_draw(r, &rm, &rc_cam, "template"), out);
-      HFC_CHECK_GOTO(rc, hfc_raster_vertex_flags(r, &rm, &rc_cam, HFC_RASTER_VIS_REL_TOL, flags), out);
+      HFC_CHECK_GOTO(rc, hfc_raster_vertex_flags(r, &rm, &rc_cam, HFC_RASTER_VIS_REL_TOL, flags),
+                     out);
       hfc_image_free(img);
       hfc_image_free(mask);
       img = mask = NULL;
@@ -309,7 +312,8 @@ out:
 
 /* ---- evaluation: surface-to-surface distances ---- */
 
-static double pt_tri_d2(const double p[3], const double a[3], const double b[3], const double c[3]) {
+static double pt_tri_d2(const double p[3], const double a[3], const double b[3],
+                        const double c[3]) {
   /* Closest point on a triangle by Voronoi regions (Ericson, Real-Time Collision Detection,
    * section 5.1.5). */
   double ab[3], ac[3], ap[3], bp[3], cp[3], q[3];
@@ -511,8 +515,9 @@ static int vis_build(const hfc_studio *s, const hfc_template_frame *frames, size
         for (int k = 0; k < 3; k++) t[i] += cam->R[3 * i + k] * fr->t[k];
       }
       vis_view *v = &vs->v[vs->n];
-      HFC_CHECK_GOTO(rc, hfc_raster_camera_from_intrinsics(&cam->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
-                                                          cam->name, &v->cam),
+      HFC_CHECK_GOTO(rc,
+                     hfc_raster_camera_from_intrinsics(&cam->K, R, t, HFC_RASTER_ZNEAR_DEFAULT,
+                                                       cam->name, &v->cam),
                      out);
       hfc_raster_free(r);
       r = NULL;
@@ -549,8 +554,8 @@ static int vis_seen(const vis_set *vs, const double p[3]) {
 
 /* Mean, p95 and max distance from n area-uniform samples of a to b; with vs, only the samples
  * vs sees count (n are drawn either way). */
-static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed,
-                    const vis_set *vs, double *mean, double *p95, double *mx, size_t *n_used) {
+static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed, const vis_set *vs,
+                    double *mean, double *p95, double *mx, size_t *n_used) {
   double *cum = NULL, *d = NULL;
   int rc = 0;
   HFC_NEW_ARRAY(cum, a->n_faces + 1);
@@ -584,7 +589,8 @@ static int one_side(const hfc_mesh *a, const tgrid *gb, size_t n, uint64_t seed,
       else
         hi = mid;
     }
-    double r1 = sqrt(hfc_rng_unit(hfc_rng_splitmix64(&st))), r2 = hfc_rng_unit(hfc_rng_splitmix64(&st));
+    double r1 = sqrt(hfc_rng_unit(hfc_rng_splitmix64(&st))),
+           r2 = hfc_rng_unit(hfc_rng_splitmix64(&st));
     const uint32_t *T = a->face_vertices + 3 * lo;
     double p[3];
     for (int k = 0; k < 3; k++)
@@ -633,8 +639,8 @@ int hfc_template_surface_distance(const hfc_mesh *a, const hfc_mesh *b, size_t n
   size_t na = 0;
   rc = one_side(a, &gb, n_samples, seed, NULL, &out->mean_ab, &out->p95_ab, &out->max_ab, &na);
   if (rc == 0)
-    rc = one_side(b, &ga, n_samples, seed ^ 0x9e3779b97f4a7c15ULL, vs.n ? &vs : NULL,
-                  &out->mean_ba, &out->p95_ba, &out->max_ba, &out->n_ba);
+    rc = one_side(b, &ga, n_samples, seed ^ 0x9e3779b97f4a7c15ULL, vs.n ? &vs : NULL, &out->mean_ba,
+                  &out->p95_ba, &out->max_ba, &out->n_ba);
   vis_free(&vs);
   out->chamfer = 0.5 * (out->mean_ab + out->mean_ba);
   tgrid_free(&ga);

@@ -40,12 +40,12 @@ typedef struct hfc_template_frame {
 } hfc_template_frame;
 
 typedef struct hfc_template_stats {
-  size_t n_points;          /* cloud points used (inside every hull, unit normal) */
-  size_t n_points_dropped;  /* cloud points outside a hull or without a normal */
+  size_t n_points;         /* cloud points used (inside every hull, unit normal) */
+  size_t n_points_dropped; /* cloud points outside a hull or without a normal */
   size_t n_poisson_vertices, n_poisson_faces;
   size_t n_poisson_components;
-  size_t n_trimmed_faces;   /* Poisson faces removed by the hull */
-  size_t n_coloured;        /* vertices seen by at least one camera */
+  size_t n_trimmed_faces;     /* Poisson faces removed by the hull */
+  size_t n_coloured;          /* vertices seen by at least one camera */
   hfc_meshclean_report final; /* of the output mesh */
 } hfc_template_stats;
 

@@ -103,8 +103,8 @@ extern "C" int hfc_poisson_reconstruct(const float *xyz, const float *normals, s
     poisson.setIsoDivide(o->iso_divide);
     poisson.setDegree(o->degree);
     poisson.setConfidence(false);
-    poisson.setOutputPolygons(false); // triangles only
-    poisson.setManifold(true);        // polygons split at their barycentre, never into fans
+    poisson.setOutputPolygons(false);  // triangles only
+    poisson.setManifold(true);         // polygons split at their barycentre, never into fans
     poisson.setInputCloud(cloud);
     pcl::PointCloud<pcl::PointNormal> verts;
     std::vector<pcl::Vertices> polys;

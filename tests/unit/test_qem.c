@@ -14,12 +14,12 @@
 /* Unit icosphere subdivided `levels` times (10 4^l + 2 vertices), outward winding. */
 static hfc_mesh *icosphere(int levels, double cx) {
   const double t = (1 + sqrt(5.0)) / 2;
-  double V0[12][3] = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                      {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  uint32_t F0[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
-                        {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                        {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
-                        {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  double V0[12][3] = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                      {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  uint32_t F0[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                        {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                        {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                        {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   size_t nv = 12, nt = 20, cap_v = 10 * ((size_t)1 << (2 * levels)) + 2;
   double *V = malloc(3 * cap_v * sizeof *V);
   uint32_t *F = malloc(3 * 20 * ((size_t)1 << (2 * levels)) * sizeof *F);
@@ -50,7 +50,8 @@ static hfc_mesh *icosphere(int levels, double cx) {
         mid[c] = edges[k][2];
       }
       uint32_t a = F[3 * f], b = F[3 * f + 1], c = F[3 * f + 2];
-      uint32_t T[12] = {a, mid[0], mid[2], b, mid[1], mid[0], c, mid[2], mid[1], mid[0], mid[1], mid[2]};
+      uint32_t T[12] = {a, mid[0], mid[2], b,      mid[1], mid[0],
+                        c, mid[2], mid[1], mid[0], mid[1], mid[2]};
       memcpy(G + 12 * f, T, sizeof T);
     }
     memcpy(F, G, 12 * nt * sizeof *F);
@@ -61,8 +62,10 @@ static hfc_mesh *icosphere(int levels, double cx) {
   hfc_mesh *m = NULL;
   assert_int_equal(hfc_mesh_create(nv, nt, 3 * nt, 0, &m), 0);
   for (size_t v = 0; v < nv; v++) {
-    double r = sqrt(V[3 * v] * V[3 * v] + V[3 * v + 1] * V[3 * v + 1] + V[3 * v + 2] * V[3 * v + 2]);
-    for (int q = 0; q < 3; q++) m->positions[3 * v + q] = (float)(V[3 * v + q] / r + (q == 0 ? cx : 0));
+    double r =
+        sqrt(V[3 * v] * V[3 * v] + V[3 * v + 1] * V[3 * v + 1] + V[3 * v + 2] * V[3 * v + 2]);
+    for (int q = 0; q < 3; q++)
+      m->positions[3 * v + q] = (float)(V[3 * v + q] / r + (q == 0 ? cx : 0));
   }
   memcpy(m->face_vertices, F, 3 * nt * sizeof *F);
   for (size_t f = 0; f <= nt; f++) m->face_offsets[f] = (uint32_t)(3 * f);
@@ -88,7 +91,8 @@ static hfc_mesh *torus(int nu, int nv) {
   for (int i = 0; i < nu; i++)
     for (int j = 0; j < nv; j++) {
       uint32_t a = (uint32_t)(i * nv + j), b = (uint32_t)(((i + 1) % nu) * nv + j);
-      uint32_t c = (uint32_t)(((i + 1) % nu) * nv + (j + 1) % nv), d = (uint32_t)(i * nv + (j + 1) % nv);
+      uint32_t c = (uint32_t)(((i + 1) % nu) * nv + (j + 1) % nv),
+               d = (uint32_t)(i * nv + (j + 1) % nv);
       uint32_t T[6] = {a, b, c, a, c, d};
       memcpy(m->face_vertices + 6 * k, T, sizeof T);
       k++;
@@ -98,7 +102,8 @@ static hfc_mesh *torus(int nu, int nv) {
 }
 
 /* Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5). */
-static double pt_tri_d2(const double p[3], const double a[3], const double b[3], const double c[3]) {
+static double pt_tri_d2(const double p[3], const double a[3], const double b[3],
+                        const double c[3]) {
   double ab[3], ac[3], ap[3], bp[3], cp[3], q[3];
   for (int k = 0; k < 3; k++) {
     ab[k] = b[k] - a[k];
@@ -139,7 +144,8 @@ static double pt_tri_d2(const double p[3], const double a[3], const double b[3],
 static double one_sided_hausdorff(const hfc_mesh *a, const hfc_mesh *b) {
   double worst = 0;
   for (size_t i = 0; i < a->n_vertices; i++) {
-    double p[3] = {a->positions[3 * i], a->positions[3 * i + 1], a->positions[3 * i + 2]}, best = INFINITY;
+    double p[3] = {a->positions[3 * i], a->positions[3 * i + 1], a->positions[3 * i + 2]},
+           best = INFINITY;
     for (size_t f = 0; f < b->n_faces; f++) {
       double T[3][3];
       for (int c = 0; c < 3; c++)
@@ -295,8 +301,10 @@ static void test_qem_sphere(void **state) {
   assert_true(r.signed_volume > 0);
   /* Hausdorff, both ways, to the original mesh. */
   double h1 = one_sided_hausdorff(d, m), h2 = one_sided_hausdorff(m, d);
-  print_message("sphere 10242 -> %zu vertices: Hausdorff %.5f (decimated->orig), %.5f "
-                "(orig->decimated)\n", d->n_vertices, h1, h2);
+  print_message(
+      "sphere 10242 -> %zu vertices: Hausdorff %.5f (decimated->orig), %.5f "
+      "(orig->decimated)\n",
+      d->n_vertices, h1, h2);
   HFC_ASSERT_NEAR(h1, 0, 0.005);
   HFC_ASSERT_NEAR(h2, 0, 0.005);
   /* Deterministic. */
@@ -344,10 +352,8 @@ static void test_qem_torus_and_limits(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_check_sphere_and_holes),
-      cmocka_unit_test(test_trim_components_weld),
-      cmocka_unit_test(test_nonmanifold_vertex),
-      cmocka_unit_test(test_qem_sphere),
+      cmocka_unit_test(test_check_sphere_and_holes), cmocka_unit_test(test_trim_components_weld),
+      cmocka_unit_test(test_nonmanifold_vertex),     cmocka_unit_test(test_qem_sphere),
       cmocka_unit_test(test_qem_torus_and_limits),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
