@@ -31,8 +31,9 @@
 #include <stdint.h>
 
 /* An exact nearest-neighbour index over a fixed point set (the target cloud; built once and
- * reused for every evaluation). Opaque; owned by the creator: hfc_chamfer_index_free. It is
- * read-only after creation, so one index may be queried from several threads at once. */
+ * reused for every evaluation). Opaque; owned by the creator: hfc_chamfer_index_free. Each query
+ * is parallel inside (OpenMP); do not query from several threads at once (FLANN's C API writes
+ * a global log level on every call). */
 typedef struct hfc_chamfer_index hfc_chamfer_index;
 
 /* Copies xyz[3 * n] (x y z interleaved). n >= 1, every coordinate finite (HFC_ERANGE otherwise:

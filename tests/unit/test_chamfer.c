@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "hfc_test.h"
 /* after cmocka */
@@ -318,6 +319,37 @@ static void test_thread_invariance(void **state) {
 #endif
 }
 
+/* The training-sized case (a 5,000-vertex template against a 10,000-point supervision cloud):
+ * the loss against brute force, and the time per evaluation printed (not asserted: the test
+ * machine is shared). */
+static void test_training_size(void **state) {
+  (void)state;
+  const size_t N = 10000, M = 5000;
+  double *P = random_points(N, 61, 1.8, 0.0);
+  double *Y = random_points(M, 62, 1.8, 0.0);
+  hfc_chamfer_index *ix = NULL;
+  HFC_ASSERT_OK(hfc_chamfer_index_create(P, N, "cloud", &ix));
+  double *g = malloc(3 * M * sizeof *g), *gb = malloc(3 * M * sizeof *gb);
+  hfc_chamfer_opts o = hfc_chamfer_opts_loss();
+  hfc_chamfer_result r, rb;
+  struct timespec t0, t1;
+  const int reps = 5;
+  clock_gettime(CLOCK_MONOTONIC, &t0);
+  for (int k = 0; k < reps; k++) HFC_ASSERT_OK(hfc_chamfer_eval(ix, Y, M, &o, &r, g));
+  clock_gettime(CLOCK_MONOTONIC, &t1);
+  double ms =
+      ((double)(t1.tv_sec - t0.tv_sec) * 1e3 + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-6) / reps;
+  brute_chamfer(P, N, Y, M, &o, &rb, gb);
+  assert_rel(r.value, rb.value, 1e-12);
+  for (size_t i = 0; i < 3 * M; i++) HFC_ASSERT_NEAR(g[i], gb[i], 1e-12);
+  printf("  M %zu, N %zu: loss %.6g, %.2f ms per evaluation with gradient\n", M, N, r.value, ms);
+  free(g);
+  free(gb);
+  hfc_chamfer_index_free(ix);
+  free(P);
+  free(Y);
+}
+
 static void test_float_index_and_errors(void **state) {
   (void)state;
   float pf[9] = {0, 0, 0, 1, 0, 0, 0, 2, 0};
@@ -364,6 +396,7 @@ int main(void) {
       cmocka_unit_test(test_finite_differences),
       cmocka_unit_test(test_hausdorff),
       cmocka_unit_test(test_thread_invariance),
+      cmocka_unit_test(test_training_size),
       cmocka_unit_test(test_float_index_and_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
