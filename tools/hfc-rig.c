@@ -1,0 +1,300 @@
+/* hfc-rig: turn a template mesh into a tracking-ready character (issue 6).
+ *
+ * Steps: read the mesh (OBJ, PLY, or a glTF whose own skeleton can be reused); check it (a
+ * non-manifold edge is refused, extra components are dropped with a warning); take a skeleton
+ * definition (built-in template, JSON file, or the glTF's own) and fit it (joints file), project
+ * joints inside the surface and centre them in their cross-sections; compute bone-heat skinning
+ * weights; write the character file atomically. docs/parts/rig.md has the details. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <time.h>
+
+#include "character/hfc_character.h"
+#include "character/hfc_gltf.h"
+#include "core/hfc_alloc.h"
+#include "core/hfc_cli.h"
+#include "core/hfc_error.h"
+#include "core/hfc_file.h"
+#include "core/hfc_log.h"
+#include "io/hfc_meshio.h"
+#include "rig/hfc_boneheat.h"
+#include "rig/hfc_rigmesh.h"
+#include "rig/hfc_skeldef.h"
+#include "rig/hfc_skelfit.h"
+
+static struct cmdline {
+  const char *output;
+  const char *skeleton;
+  const char *joints;
+  const char *labels;
+  const char *makehuman;
+  const char *save_skeleton;
+  const char *preview;
+  int graph_nodes;
+  int top_k;
+  double heat;
+  int no_refine;
+  int no_visibility;
+} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0};
+
+static const hfc_opt OPTS[] = {
+    {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT.glb", "character file to write", NULL, 0, 0},
+    {"skeleton", 's', HFC_OPT_STRING, &cmd.skeleton, "NAME|FILE.json",
+     "body, cmu_mb, default, default_no_toes, game_engine, own (the glTF's) or a JSON file "
+     "(default: own for a skinned glTF, else body)",
+     NULL, 0, 0},
+    {"joints", 'j', HFC_OPT_STRING, &cmd.joints, "FILE.json",
+     "3D joint positions to fit the skeleton to (hifecap-joints JSON)", NULL, 0, 0},
+    {"labels", 0, HFC_OPT_STRING, &cmd.labels, "FILE",
+     "per-vertex labels (one per line, one line per input vertex)", NULL, 0, 0},
+    {"makehuman", 0, HFC_OPT_STRING, &cmd.makehuman, "DIR",
+     "MakeHuman asset folder for the MakeHuman templates (default $HFC_DATA_DIR/makehuman)",
+     NULL, 0, 0},
+    {"top-k", 'k', HFC_OPT_INT, &cmd.top_k, "N", "skin influences kept per vertex (4)", NULL, 1,
+     32},
+    {"heat", 0, HFC_OPT_DOUBLE, &cmd.heat, "C", "bone-heat constant c in H = c / d^2 (1)", NULL,
+     1e-6, 1e6},
+    {"no-refine", 0, HFC_OPT_FLAG, &cmd.no_refine, NULL,
+     "keep joint positions (no cross-section centring; outside joints are still projected)",
+     NULL, 0, 0},
+    {"no-visibility", 0, HFC_OPT_FLAG, &cmd.no_visibility, NULL,
+     "nearest bone without the visibility test", NULL, 0, 0},
+    {"graph-nodes", 0, HFC_OPT_INT, &cmd.graph_nodes, "K",
+     "embedded graph nodes (not built by this version: 0)", NULL, 0, 1000000},
+    {"preview", 0, HFC_OPT_STRING, &cmd.preview, "PNG",
+     "preview picture (not written by this version)", NULL, 0, 0},
+    {"save-skeleton", 0, HFC_OPT_STRING, &cmd.save_skeleton, "FILE.json",
+     "also write the fitted skeleton definition", NULL, 0, 0},
+    {0}};
+
+static const hfc_tool TOOL = {
+    "hfc-rig",
+    "rig a template mesh: fitted skeleton and bone-heat skinning weights",
+    "hfc-rig MESH.(obj|ply|glb|gltf) [--skeleton NAME|FILE.json] [--joints FILE] -o OUT.glb",
+    "Reads a template mesh and writes a hifecap character file (docs/formats.md) with a\n"
+    "skeleton fitted to it and automatic skinning weights (bone heat: the cotangent\n"
+    "Laplacian and nearest-visible-bone heat, one sparse Cholesky factorisation for all\n"
+    "joints, top-k influences renormalised). The skeleton comes from a built-in template\n"
+    "(body: 27 body DOFs + fingers; MakeHuman's cmu_mb, default, ...), a skeleton JSON file,\n"
+    "or the input glTF's own skeleton (own). Joint positions come from --joints (a fitted\n"
+    "template for the rest), or from the template itself. Joints outside the mesh are\n"
+    "projected inside with a warning; joints are centred in the mesh cross-section\n"
+    "perpendicular to their bone. A mesh with several components keeps the largest (warning);\n"
+    "a non-manifold mesh is refused. docs/parts/rig.md describes every step.",
+    "hfc-rig actor.obj --skeleton body --joints actor_joints.json -o actor.glb\n"
+    "  hfc-rig base.obj --skeleton cmu_mb --makehuman $HFC_DATA_DIR/makehuman -o mh.glb\n"
+    "  hfc-rig CesiumMan.glb -o cesium_rigged.glb",
+    OPTS,
+    1,
+    1};
+
+static const char *ext_of(const char *path) {
+  const char *slash = strrchr(path, '/');
+  const char *dot = strrchr(slash ? slash + 1 : path, '.');
+  return dot ? dot : "";
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Counts the labels of a label file (one per non-empty line, '#' comments). */
+static int count_labels(const char *path, size_t *n) {
+  uint8_t *buf = NULL;
+  size_t len = 0;
+  *n = 0;
+  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, (size_t)256 << 20, &buf, &len));
+  size_t count = 0;
+  int in_line = 0, comment = 0;
+  for (size_t i = 0; i <= len; i++) {
+    char c = i < len ? (char)buf[i] : '\n';
+    if (c == '\n') {
+      count += in_line;
+      in_line = comment = 0;
+    } else if (c == '#' && !in_line) {
+      comment = 1;
+    } else if (!comment && c != ' ' && c != '\t' && c != '\r') {
+      in_line = 1;
+    }
+  }
+  free(buf);
+  *n = count;
+  return HFC_OK;
+}
+
+int main(int argc, char **argv) {
+  int argi, rc = hfc_cli_parse(&TOOL, argc, argv, &argi);
+  if (rc) return hfc_cli_exit(&TOOL, rc);
+  const char *in = argv[argi];
+  if (!cmd.output) {
+    hfc_error_set(HFC_EINVAL, "no output: give -o OUT.glb");
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
+  if (strcasecmp(ext_of(cmd.output), ".glb") && strcasecmp(ext_of(cmd.output), ".gltf")) {
+    hfc_error_set(HFC_EINVAL, "%s: the character file must end in .glb or .gltf", cmd.output);
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
+  double t_start = now_s();
+  int status = 1;
+  hfc_character *src = NULL, *ch = NULL;
+  hfc_mesh *mesh = NULL, *kept = NULL;
+  uint32_t *vmap = NULL;
+  hfc_skeldef *def = NULL;
+  hfc_joint_positions *jp = NULL;
+  double *tails = NULL;
+  hfc_bone *bones = NULL;
+  hfc_skeleton sk = {0};
+  int32_t *sj = NULL;
+  float *sw = NULL;
+  char mhdir[4096];
+
+  /* 1. The mesh. */
+  int is_gltf = !strcasecmp(ext_of(in), ".glb") || !strcasecmp(ext_of(in), ".gltf");
+  if (is_gltf) {
+    if (hfc_gltf_read(in, &src) < 0) goto out;
+    if (hfc_mesh_clone(src->mesh, &mesh) < 0) goto out;
+  } else {
+    if (hfc_mesh_read(in, &mesh) < 0) goto out;
+  }
+  if (hfc_mesh_validate(mesh, in) < 0) goto out;
+  if (mesh->n_faces == 0) {
+    hfc_error_set(HFC_EFORMAT, "%s: no faces: hfc-rig needs a surface mesh", in);
+    goto out;
+  }
+  size_t n_input_vertices = mesh->n_vertices;
+  if (cmd.labels) {
+    size_t nl = 0;
+    if (count_labels(cmd.labels, &nl) < 0) goto out;
+    if (nl != n_input_vertices) {
+      hfc_error_set(HFC_EMISMATCH, "%s: %zu labels for %zu vertices of %s", cmd.labels, nl,
+                    n_input_vertices, in);
+      goto out;
+    }
+  }
+  hfc_rigmesh_report mr;
+  if (hfc_rigmesh_analyse(mesh, &mr) < 0) goto out;
+  if (mr.n_nonmanifold_edges) {
+    hfc_error_set(HFC_EFORMAT,
+                  "%s: not a manifold: %zu edges are shared by more than two faces (edge %u-%u "
+                  "by %zu)",
+                  in, mr.n_nonmanifold_edges, mr.nonmanifold_edge[0], mr.nonmanifold_edge[1],
+                  mr.nonmanifold_faces);
+    goto out;
+  }
+  if (mr.n_components > 1 || mr.n_unused_vertices) {
+    if (mr.n_components > 1)
+      hfc_warn("%s: %zu components: keeping the largest (%zu of %zu vertices)", in,
+               mr.n_components, mr.largest_vertices, mesh->n_vertices);
+    else
+      hfc_warn("%s: dropping %zu vertices that are in no face", in, mr.n_unused_vertices);
+    if (hfc_rigmesh_largest_component(mesh, &kept, &vmap) < 0) goto out;
+    hfc_mesh_free(mesh);
+    mesh = kept;
+    kept = NULL;
+  }
+  if (mr.n_boundary_edges)
+    hfc_warn("%s: %zu boundary edges (holes): inside tests may be unreliable near them", in,
+             mr.n_boundary_edges);
+
+  /* 2. The skeleton definition. */
+  const char *skel = cmd.skeleton ? cmd.skeleton : (src ? "own" : "body");
+  const char *mh = cmd.makehuman;
+  if (!mh && getenv("HFC_DATA_DIR")) {
+    snprintf(mhdir, sizeof mhdir, "%s/makehuman", getenv("HFC_DATA_DIR"));
+    mh = mhdir;
+  }
+  if (!strcmp(skel, "own")) {
+    if (!src) {
+      hfc_error_set(HFC_EINVAL, "%s: --skeleton own needs a skinned glTF input", in);
+      goto out;
+    }
+    if (hfc_skeldef_from_skeleton(&src->skeleton, NULL, src->name, &def) < 0) goto out;
+  } else if (hfc_skeldef_is_builtin(skel)) {
+    if (hfc_skeldef_builtin(skel, mh, &def) < 0) goto out;
+  } else {
+    if (hfc_skeldef_read(skel, &def) < 0) goto out;
+  }
+
+  /* 3. Fitting and refinement. */
+  double t_fit = now_s();
+  hfc_skelfit_opts fo;
+  hfc_skelfit_opts_default(&fo);
+  fo.refine = !cmd.no_refine && cmd.joints;
+  hfc_skelfit_report fr = {0};
+  if (cmd.joints && hfc_joint_positions_read(cmd.joints, &jp) < 0) goto out;
+  if (hfc_skelfit_fit(def, jp, cmd.joints ? cmd.joints : skel, &fo, &fr) < 0) goto out;
+  if (hfc_skelfit_refine(def, mesh, &fo, &fr) < 0) goto out;
+  if (cmd.save_skeleton && hfc_skeldef_write(cmd.save_skeleton, def) < 0) goto out;
+  if (hfc_skeldef_to_skeleton(def, skel, &sk, &tails) < 0) goto out;
+  t_fit = now_s() - t_fit;
+
+  /* 4. Bone heat. */
+  double t_heat = now_s();
+  size_t nb = 0, K = 0;
+  if (hfc_boneheat_bones(&sk, tails, mesh, &bones, &nb) < 0) goto out;
+  hfc_boneheat_opts bo;
+  hfc_boneheat_opts_default(&bo);
+  bo.top_k = cmd.top_k;
+  bo.heat = cmd.heat;
+  bo.visibility = !cmd.no_visibility;
+  hfc_boneheat_stats st;
+  if (hfc_boneheat_weights(mesh, bones, nb, sk.n_joints, &bo, &K, &sj, &sw, &st) < 0) goto out;
+  t_heat = now_s() - t_heat;
+  if (st.n_invisible)
+    hfc_info("%zu of %zu vertices see no bone; their weights diffuse from their neighbours",
+             st.n_invisible, st.n_vertices);
+
+  /* 5. The character. */
+  if (cmd.graph_nodes) hfc_warn("--graph-nodes: the embedded graph is not built by this version");
+  if (cmd.preview) hfc_warn("--preview: not written by this version");
+  if (hfc_character_create(&ch) < 0) goto out;
+  {
+    const char *base = strrchr(cmd.output, '/');
+    base = base ? base + 1 : cmd.output;
+    size_t n = strcspn(base, ".");
+    if (n >= sizeof ch->name) n = sizeof ch->name - 1;
+    memcpy(ch->name, base, n);
+    ch->name[n] = 0;
+  }
+  ch->mesh = mesh;
+  mesh = NULL;
+  if (src && src->texture && !vmap) {
+    ch->texture = src->texture;
+    src->texture = NULL;
+  }
+  ch->skeleton = sk;
+  memset(&sk, 0, sizeof sk);
+  ch->n_influences = K;
+  ch->skin_joints = sj;
+  ch->skin_weights = sw;
+  sj = NULL;
+  sw = NULL;
+  if (hfc_character_validate(ch, cmd.output) < 0) goto out;
+  if (hfc_gltf_write(cmd.output, ch) < 0) goto out;
+  hfc_info("%s: %zu vertices, %zu joints (%zu dofs), %zu influences; %zu joints given, %zu "
+           "placed, %zu projected inside, %zu centred; fit %.2f s, weights %.2f s, total %.2f s",
+           cmd.output, ch->mesh->n_vertices, ch->skeleton.n_joints, ch->skeleton.n_dofs, K,
+           fr.n_given, fr.n_placed, fr.n_outside, fr.n_refined, t_fit, t_heat,
+           now_s() - t_start);
+  status = 0;
+out:
+  if (status) hfc_cli_fail(&TOOL);
+  hfc_character_free(src);
+  hfc_character_free(ch);
+  hfc_mesh_free(mesh);
+  hfc_mesh_free(kept);
+  free(vmap);
+  hfc_skeldef_free(def);
+  hfc_joint_positions_free(jp);
+  free(tails);
+  free(bones);
+  hfc_skeleton_clear(&sk);
+  free(sj);
+  free(sw);
+  return status;
+}
