@@ -38,7 +38,8 @@ static struct cmdline {
   double heat;
   int no_refine;
   int no_visibility;
-} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0};
+  double scale;
+} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0, 1.0};
 
 static const hfc_opt OPTS[] = {
     {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT.glb", "character file to write", NULL, 0, 0},
@@ -53,6 +54,9 @@ static const hfc_opt OPTS[] = {
     {"makehuman", 0, HFC_OPT_STRING, &cmd.makehuman, "DIR",
      "MakeHuman asset folder for the MakeHuman templates (default $HFC_DATA_DIR/makehuman)",
      NULL, 0, 0},
+    {"scale", 0, HFC_OPT_DOUBLE, &cmd.scale, "S",
+     "multiply the input positions by S first (0.1: MakeHuman's decimetres to metres)", NULL,
+     1e-9, 1e9},
     {"top-k", 'k', HFC_OPT_INT, &cmd.top_k, "N", "skin influences kept per vertex (4)", NULL, 1,
      32},
     {"heat", 0, HFC_OPT_DOUBLE, &cmd.heat, "C", "bone-heat constant c in H = c / d^2 (1)", NULL,
@@ -85,7 +89,7 @@ static const hfc_tool TOOL = {
     "perpendicular to their bone. A mesh with several components keeps the largest (warning);\n"
     "a non-manifold mesh is refused. docs/parts/rig.md describes every step.",
     "hfc-rig actor.obj --skeleton body --joints actor_joints.json -o actor.glb\n"
-    "  hfc-rig base.obj --skeleton cmu_mb --makehuman $HFC_DATA_DIR/makehuman -o mh.glb\n"
+    "  hfc-rig base.obj --scale 0.1 --skeleton cmu_mb --makehuman $HFC_DATA_DIR/makehuman -o mh.glb\n"
     "  hfc-rig CesiumMan.glb -o cesium_rigged.glb",
     OPTS,
     1,
@@ -149,8 +153,10 @@ int main(int argc, char **argv) {
   double *tails = NULL;
   hfc_bone *bones = NULL;
   hfc_skeleton sk = {0};
-  int32_t *sj = NULL;
-  float *sw = NULL;
+  int32_t *sj = NULL, *wj = NULL;
+  float *sw = NULL, *ww = NULL;
+  hfc_mesh *welded = NULL;
+  uint32_t *wmap = NULL;
   char mhdir[4096];
 
   /* 1. The mesh. */
@@ -162,6 +168,9 @@ int main(int argc, char **argv) {
     if (hfc_mesh_read(in, &mesh) < 0) goto out;
   }
   if (hfc_mesh_validate(mesh, in) < 0) goto out;
+  if (cmd.scale != 1.0)
+    for (size_t i = 0; i < 3 * mesh->n_vertices; i++)
+      mesh->positions[i] = (float)(mesh->positions[i] * cmd.scale);
   if (mesh->n_faces == 0) {
     hfc_error_set(HFC_EFORMAT, "%s: no faces: hfc-rig needs a surface mesh", in);
     goto out;
@@ -176,8 +185,11 @@ int main(int argc, char **argv) {
       goto out;
     }
   }
+  /* Seams (vertices split for UVs or normals) are welded for the checks and the weights; the
+   * character keeps the input's vertices, each taking the weights of its welded vertex. */
+  if (hfc_rigmesh_weld(mesh, &welded, &wmap) < 0) goto out;
   hfc_rigmesh_report mr;
-  if (hfc_rigmesh_analyse(mesh, &mr) < 0) goto out;
+  if (hfc_rigmesh_analyse(welded, &mr) < 0) goto out;
   if (mr.n_nonmanifold_edges) {
     hfc_error_set(HFC_EFORMAT,
                   "%s: not a manifold: %zu edges are shared by more than two faces (edge %u-%u "
@@ -188,14 +200,35 @@ int main(int argc, char **argv) {
   }
   if (mr.n_components > 1 || mr.n_unused_vertices) {
     if (mr.n_components > 1)
-      hfc_warn("%s: %zu components: keeping the largest (%zu of %zu vertices)", in,
-               mr.n_components, mr.largest_vertices, mesh->n_vertices);
+      hfc_warn("%s: %zu components: keeping the largest (%zu of %zu welded vertices)", in,
+               mr.n_components, mr.largest_vertices, welded->n_vertices);
     else
       hfc_warn("%s: dropping %zu vertices that are in no face", in, mr.n_unused_vertices);
-    if (hfc_rigmesh_largest_component(mesh, &kept, &vmap) < 0) goto out;
+    hfc_mesh *w2 = NULL;
+    uint32_t *w2map = NULL;
+    if (hfc_rigmesh_largest_component(welded, &w2, &w2map) < 0) goto out;
+    uint8_t *inw = hfc_calloc_array(welded->n_vertices + 1, 1);
+    uint8_t *keep = hfc_calloc_array(mesh->n_faces + 1, 1);
+    if (inw && keep) {
+      for (size_t k = 0; k < w2->n_vertices; k++) inw[w2map[k]] = 1;
+      for (size_t f = 0; f < mesh->n_faces; f++)
+        keep[f] = inw[wmap[mesh->face_vertices[mesh->face_offsets[f]]]];
+    }
+    int erc = inw && keep ? hfc_mesh_extract_faces(mesh, keep, &kept, &vmap) : HFC_ENOMEM;
+    free(inw);
+    free(keep);
+    free(w2map);
+    hfc_mesh_free(w2);
+    if (erc < 0) goto out;
     hfc_mesh_free(mesh);
     mesh = kept;
     kept = NULL;
+    hfc_mesh_free(welded);
+    welded = NULL;
+    free(wmap);
+    wmap = NULL;
+    if (hfc_rigmesh_weld(mesh, &welded, &wmap) < 0) goto out;
+    if (hfc_rigmesh_analyse(welded, &mr) < 0) goto out;
   }
   if (mr.n_boundary_edges)
     hfc_warn("%s: %zu boundary edges (holes): inside tests may be unreliable near them", in,
@@ -228,7 +261,7 @@ int main(int argc, char **argv) {
   hfc_skelfit_report fr = {0};
   if (cmd.joints && hfc_joint_positions_read(cmd.joints, &jp) < 0) goto out;
   if (hfc_skelfit_fit(def, jp, cmd.joints ? cmd.joints : skel, &fo, &fr) < 0) goto out;
-  if (hfc_skelfit_refine(def, mesh, &fo, &fr) < 0) goto out;
+  if (hfc_skelfit_refine(def, welded, &fo, &fr) < 0) goto out;
   if (cmd.save_skeleton && hfc_skeldef_write(cmd.save_skeleton, def) < 0) goto out;
   if (hfc_skeldef_to_skeleton(def, skel, &sk, &tails) < 0) goto out;
   t_fit = now_s() - t_fit;
@@ -236,14 +269,21 @@ int main(int argc, char **argv) {
   /* 4. Bone heat. */
   double t_heat = now_s();
   size_t nb = 0, K = 0;
-  if (hfc_boneheat_bones(&sk, tails, mesh, &bones, &nb) < 0) goto out;
+  if (hfc_boneheat_bones(&sk, tails, welded, &bones, &nb) < 0) goto out;
   hfc_boneheat_opts bo;
   hfc_boneheat_opts_default(&bo);
   bo.top_k = cmd.top_k;
   bo.heat = cmd.heat;
   bo.visibility = !cmd.no_visibility;
   hfc_boneheat_stats st;
-  if (hfc_boneheat_weights(mesh, bones, nb, sk.n_joints, &bo, &K, &sj, &sw, &st) < 0) goto out;
+  if (hfc_boneheat_weights(welded, bones, nb, sk.n_joints, &bo, &K, &wj, &ww, &st) < 0) goto out;
+  sj = hfc_malloc_array(mesh->n_vertices * K, sizeof *sj);
+  sw = hfc_malloc_array(mesh->n_vertices * K, sizeof *sw);
+  if (!sj || !sw) goto out;
+  for (size_t i = 0; i < mesh->n_vertices; i++) {
+    memcpy(sj + i * K, wj + (size_t)wmap[i] * K, K * sizeof *sj);
+    memcpy(sw + i * K, ww + (size_t)wmap[i] * K, K * sizeof *sw);
+  }
   t_heat = now_s() - t_heat;
   if (st.n_invisible)
     hfc_info("%zu of %zu vertices see no bone; their weights diffuse from their neighbours",
@@ -263,7 +303,7 @@ int main(int argc, char **argv) {
   }
   ch->mesh = mesh;
   mesh = NULL;
-  if (src && src->texture && !vmap) {
+  if (src && src->texture) {
     ch->texture = src->texture;
     src->texture = NULL;
   }
@@ -296,5 +336,9 @@ out:
   hfc_skeleton_clear(&sk);
   free(sj);
   free(sw);
+  free(wj);
+  free(ww);
+  hfc_mesh_free(welded);
+  free(wmap);
   return status;
 }

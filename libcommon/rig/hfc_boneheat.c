@@ -13,6 +13,10 @@
 
 #define MAX_TIED 8
 #define MAX_TOP_K 32
+/* Crossings in the first (and last) 5% of the way from a vertex to its bone are ignored: in a
+ * crease (armpit, between the fingers) the segment grazes the neighbouring triangles as it
+ * leaves the surface, which is not occlusion. */
+#define VIS_SKIP 0.05
 
 void hfc_boneheat_opts_default(hfc_boneheat_opts *o) {
   o->heat = 1.0;
@@ -317,7 +321,7 @@ static void heat_of_vertex(const float *P, size_t i, const hfc_bone *bones, size
     for (size_t b = 0; b < n_bones; b++)
       if (!tried[b] && (bb == SIZE_MAX || dist2[b] < dist2[bb])) bb = b;
     tried[bb] = 1;
-    if (!o->visibility || !hfc_meshbvh_segment_hits(bvh, x, near[bb], 1e-6, (uint32_t)i)) {
+    if (!o->visibility || !hfc_meshbvh_segment_hits(bvh, x, near[bb], VIS_SKIP, (uint32_t)i)) {
       dmin2 = dist2[bb];
       tried[bb] = 2;
       break;
@@ -329,7 +333,7 @@ static void heat_of_vertex(const float *P, size_t i, const hfc_bone *bones, size
     if (dist2[b] > lim2) continue;
     if (tried[b] != 2 && o->visibility) {
       if (tried[b] == 1) continue; /* tested and hidden */
-      if (hfc_meshbvh_segment_hits(bvh, x, near[b], 1e-6, (uint32_t)i)) continue;
+      if (hfc_meshbvh_segment_hits(bvh, x, near[b], VIS_SKIP, (uint32_t)i)) continue;
     }
     int32_t c = joint_col[bones[b].joint];
     int dup = 0;

@@ -7,7 +7,8 @@
  *   Delta  the cotangent Laplacian divided by the barycentric vertex area A_i (one third of the
  *          areas of the triangles around vertex i), so that it does not depend on the sampling;
  *   H_ii   = c / d_i^2, d_i the distance from vertex i to its nearest VISIBLE bone (the segment
- *          from the vertex to the bone's nearest point crosses no triangle of the surface), or 0
+ *          from the vertex to the bone's nearest point crosses no triangle of the surface, crossings
+ *          in the first and last 5% of it ignored: a crease is not occlusion), or 0
  *          when no bone is visible (the vertex then takes its weights from its neighbours);
  *   p_ij   = 1 / m when joint j owns one of the m visible bones within (1 + tie) d_i, else 0.
  * Multiplying by the area matrix gives the symmetric positive definite system

@@ -128,3 +128,86 @@ out:
   free(keep);
   return rc;
 }
+
+typedef struct keyed_pos {
+  float p[3];
+  uint32_t i;
+} keyed_pos;
+
+static int cmp_pos(const void *a, const void *b) {
+  const keyed_pos *x = a, *y = b;
+  for (int k = 0; k < 3; k++) {
+    if (x->p[k] < y->p[k]) return -1;
+    if (x->p[k] > y->p[k]) return 1;
+  }
+  return (x->i > y->i) - (x->i < y->i);
+}
+
+int hfc_rigmesh_weld(const hfc_mesh *m, hfc_mesh **out, uint32_t **map) {
+  *out = NULL;
+  *map = NULL;
+  size_t nv = m->n_vertices, nc = hfc_mesh_n_corners(m);
+  keyed_pos *order = NULL;
+  uint32_t *rep = NULL, *idx = NULL, *fo = NULL, *fvv = NULL;
+  hfc_mesh *w = NULL;
+  int rc = HFC_OK;
+  HFC_NEW_ARRAY(order, nv + 1);
+  HFC_NEW_ARRAY(rep, nv + 1);
+  HFC_NEW_ARRAY(idx, nv + 1);
+  HFC_NEW_ARRAY(fo, m->n_faces + 1);
+  HFC_NEW_ARRAY(fvv, nc + 1);
+  if (!order || !rep || !idx || !fo || !fvv) {
+    rc = HFC_ENOMEM;
+    goto out;
+  }
+  for (size_t i = 0; i < nv; i++) {
+    memcpy(order[i].p, m->positions + 3 * i, sizeof order[i].p);
+    order[i].i = (uint32_t)i;
+  }
+  qsort(order, nv, sizeof *order, cmp_pos);
+  for (size_t k = 0; k < nv; k++) {
+    uint32_t i = order[k].i;
+    if (k && order[k].p[0] == order[k - 1].p[0] && order[k].p[1] == order[k - 1].p[1] &&
+        order[k].p[2] == order[k - 1].p[2])
+      rep[i] = rep[order[k - 1].i];
+    else
+      rep[i] = i; /* lowest index of its group: the sort breaks ties by index */
+  }
+  size_t nw = 0;
+  for (size_t i = 0; i < nv; i++) idx[i] = rep[i] == i ? (uint32_t)nw++ : idx[rep[i]];
+  size_t nf = 0, ncw = 0;
+  fo[0] = 0;
+  for (size_t f = 0; f < m->n_faces; f++) {
+    const uint32_t *fv = m->face_vertices + m->face_offsets[f];
+    uint32_t sz = hfc_mesh_face_size(m, f);
+    size_t start = ncw;
+    for (uint32_t c = 0; c < sz; c++) {
+      uint32_t v = idx[fv[c]];
+      if (ncw > start && fvv[ncw - 1] == v) continue;
+      fvv[ncw++] = v;
+    }
+    while (ncw - start > 1 && fvv[ncw - 1] == fvv[start]) ncw--;
+    if (ncw - start < 3) {
+      ncw = start;
+      continue;
+    }
+    fo[++nf] = (uint32_t)ncw;
+  }
+  HFC_CHECK_GOTO(rc, hfc_mesh_create(nw, nf, ncw, 0, &w), out);
+  for (size_t i = 0; i < nv; i++)
+    if (rep[i] == i) memcpy(w->positions + 3 * (size_t)idx[i], m->positions + 3 * i, 3 * sizeof(float));
+  memcpy(w->face_offsets, fo, (nf + 1) * sizeof *fo);
+  memcpy(w->face_vertices, fvv, ncw * sizeof *fvv);
+  *out = w;
+  *map = idx;
+  w = NULL;
+  idx = NULL;
+out:
+  free(order);
+  free(rep);
+  free(idx);
+  free(fo);
+  free(fvv);
+  hfc_mesh_free(w);
+  return rc;
+}

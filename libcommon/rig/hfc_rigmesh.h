@@ -31,4 +31,11 @@ int hfc_rigmesh_analyse(const hfc_mesh *m, hfc_rigmesh_report *rep);
  * (caller frees with free(); may be NULL). *out: caller frees with hfc_mesh_free. */
 int hfc_rigmesh_largest_component(const hfc_mesh *m, hfc_mesh **out, uint32_t **vertex_map);
 
+/* Welds vertices with bit-identical positions (the seams of a glTF or OBJ mesh split for UVs or
+ * normals) into a new mesh of positions and faces only; a face that repeats a vertex after
+ * welding loses the repeat (and is dropped below 3 corners). *map [m->n_vertices] gives each
+ * original vertex's index in *out (caller frees both: free(), hfc_mesh_free). Welded vertices
+ * are numbered in order of their first original vertex. */
+int hfc_rigmesh_weld(const hfc_mesh *m, hfc_mesh **out, uint32_t **map);
+
 #endif
