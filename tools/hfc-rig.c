@@ -21,6 +21,10 @@
 #include "core/hfc_log.h"
 #include "io/hfc_meshio.h"
 #include "rig/hfc_boneheat.h"
+#include "rig/hfc_embgraph.h"
+#include "rig/hfc_rig_landmarks.h"
+#include "rig/hfc_rig_preview.h"
+#include "rig/hfc_rigidity.h"
 #include "rig/hfc_rigmesh.h"
 #include "rig/hfc_skeldef.h"
 #include "rig/hfc_skelfit.h"
@@ -39,7 +43,10 @@ static struct cmdline {
   int no_refine;
   int no_visibility;
   double scale;
-} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0, 1.0};
+  const char *rigidity_table;
+  int graph_slots;
+  int no_graph, no_landmarks, no_albedo;
+} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0, 1.0, NULL, 4, 0, 0, 0};
 
 static const hfc_opt OPTS[] = {
     {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT.glb", "character file to write", NULL, 0, 0},
@@ -67,9 +74,19 @@ static const hfc_opt OPTS[] = {
     {"no-visibility", 0, HFC_OPT_FLAG, &cmd.no_visibility, NULL,
      "nearest bone without the visibility test", NULL, 0, 0},
     {"graph-nodes", 0, HFC_OPT_INT, &cmd.graph_nodes, "K",
-     "embedded graph nodes (not built by this version: 0)", NULL, 0, 1000000},
+     "embedded graph nodes (0: one per 8 vertices)", NULL, 0, 1000000},
+    {"graph-slots", 0, HFC_OPT_INT, &cmd.graph_slots, "N", "graph nodes per vertex (4)", NULL, 1,
+     16},
+    {"no-graph", 0, HFC_OPT_FLAG, &cmd.no_graph, NULL, "do not build the embedded graph", NULL, 0,
+     0},
+    {"no-landmarks", 0, HFC_OPT_FLAG, &cmd.no_landmarks, NULL, "do not attach the 27 landmarks",
+     NULL, 0, 0},
+    {"rigidity-table", 0, HFC_OPT_STRING, &cmd.rigidity_table, "FILE",
+     "label -> rigidity overrides (\"label weight\" lines)", NULL, 0, 0},
+    {"no-albedo-rigidity", 0, HFC_OPT_FLAG, &cmd.no_albedo, NULL,
+     "without --labels, leave rigidity out instead of clustering the albedo", NULL, 0, 0},
     {"preview", 0, HFC_OPT_STRING, &cmd.preview, "PNG",
-     "preview picture (not written by this version)", NULL, 0, 0},
+     "also write a picture of the weights, graph and skeleton", NULL, 0, 0},
     {"save-skeleton", 0, HFC_OPT_STRING, &cmd.save_skeleton, "FILE.json",
      "also write the fitted skeleton definition", NULL, 0, 0},
     {0}};
@@ -107,27 +124,32 @@ static double now_s(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Counts the labels of a label file (one per non-empty line, '#' comments). */
-static int count_labels(const char *path, size_t *n) {
-  uint8_t *buf = NULL;
-  size_t len = 0;
-  *n = 0;
-  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, (size_t)256 << 20, &buf, &len));
-  size_t count = 0;
-  int in_line = 0, comment = 0;
-  for (size_t i = 0; i <= len; i++) {
-    char c = i < len ? (char)buf[i] : '\n';
-    if (c == '\n') {
-      count += in_line;
-      in_line = comment = 0;
-    } else if (c == '#' && !in_line) {
-      comment = 1;
-    } else if (!comment && c != ' ' && c != '\t' && c != '\r') {
-      in_line = 1;
-    }
+/* The graph of the welded mesh on the character's (seam-split) vertices: vertex i takes the node
+ * slots of its welded vertex wmap[i]. */
+static int graph_to_character(const hfc_embgraph *g, const uint32_t *wmap, hfc_character *c) {
+  size_t nn = g->n_nodes, ne = g->edge_offsets[nn], nv = c->mesh->n_vertices,
+         S = g->n_vertex_nodes;
+  HFC_NEW_ARRAY(c->graph_nodes, 3 * nn);
+  HFC_NEW_ARRAY(c->graph_radius, nn);
+  HFC_NEW_ARRAY(c->graph_edge_offsets, nn + 1);
+  HFC_NEW_ARRAY(c->graph_edges, ne + 1);
+  HFC_NEW_ARRAY(c->vertex_nodes, nv * S);
+  HFC_NEW_ARRAY(c->vertex_node_weights, nv * S);
+  if (!c->graph_nodes || !c->graph_radius || !c->graph_edge_offsets || !c->graph_edges ||
+      !c->vertex_nodes || !c->vertex_node_weights)
+    return HFC_ENOMEM;
+  c->n_nodes = nn;
+  c->n_vertex_nodes = S;
+  memcpy(c->graph_nodes, g->nodes, 3 * nn * sizeof *g->nodes);
+  memcpy(c->graph_radius, g->radius, nn * sizeof *g->radius);
+  memcpy(c->graph_edge_offsets, g->edge_offsets, (nn + 1) * sizeof *g->edge_offsets);
+  memcpy(c->graph_edges, g->edges, ne * sizeof *g->edges);
+  for (size_t i = 0; i < nv; i++) {
+    memcpy(c->vertex_nodes + i * S, g->vertex_nodes + (size_t)wmap[i] * S,
+           S * sizeof *g->vertex_nodes);
+    memcpy(c->vertex_node_weights + i * S, g->vertex_weights + (size_t)wmap[i] * S,
+           S * sizeof *g->vertex_weights);
   }
-  free(buf);
-  *n = count;
   return HFC_OK;
 }
 
@@ -157,6 +179,9 @@ int main(int argc, char **argv) {
   float *sw = NULL, *ww = NULL;
   hfc_mesh *welded = NULL;
   uint32_t *wmap = NULL;
+  hfc_rigidity_table *rtab = NULL;
+  float *labels_s = NULL;
+  hfc_embgraph *graph = NULL;
   char mhdir[4096];
 
   /* 1. The mesh. */
@@ -176,14 +201,12 @@ int main(int argc, char **argv) {
     goto out;
   }
   size_t n_input_vertices = mesh->n_vertices;
+  if (hfc_rigidity_table_default(&rtab) < 0) goto out;
+  if (cmd.rigidity_table && hfc_rigidity_table_read(rtab, cmd.rigidity_table) < 0) goto out;
   if (cmd.labels) {
-    size_t nl = 0;
-    if (count_labels(cmd.labels, &nl) < 0) goto out;
-    if (nl != n_input_vertices) {
-      hfc_error_set(HFC_EMISMATCH, "%s: %zu labels for %zu vertices of %s", cmd.labels, nl,
-                    n_input_vertices, in);
-      goto out;
-    }
+    HFC_NEW_ARRAY(labels_s, n_input_vertices);
+    if (!labels_s) goto out;
+    if (hfc_rigidity_labels_read(rtab, cmd.labels, n_input_vertices, labels_s) < 0) goto out;
   }
   /* Seams (vertices split for UVs or normals) are welded for the checks and the weights; the
    * character keeps the input's vertices, each taking the weights of its welded vertex. */
@@ -290,8 +313,6 @@ int main(int argc, char **argv) {
              st.n_invisible, st.n_vertices);
 
   /* 5. The character. */
-  if (cmd.graph_nodes) hfc_warn("--graph-nodes: the embedded graph is not built by this version");
-  if (cmd.preview) hfc_warn("--preview: not written by this version");
   if (hfc_character_create(&ch) < 0) goto out;
   {
     const char *base = strrchr(cmd.output, '/');
@@ -314,13 +335,40 @@ int main(int argc, char **argv) {
   ch->skin_weights = sw;
   sj = NULL;
   sw = NULL;
+  double t_extra = now_s();
+  if (labels_s) {
+    HFC_NEW_ARRAY(ch->rigidity, ch->mesh->n_vertices);
+    if (!ch->rigidity) goto out;
+    for (size_t i = 0; i < ch->mesh->n_vertices; i++)
+      ch->rigidity[i] = labels_s[vmap ? vmap[i] : i];
+  } else if (!cmd.no_albedo && (ch->mesh->colors || ch->texture)) {
+    hfc_rigidity_clusters info;
+    if (hfc_rigidity_from_albedo(ch, rtab, NULL, &info) < 0) goto out;
+    hfc_info("rigidity from the albedo: %d colour clusters", info.n_clusters);
+  }
+  if (!cmd.no_graph) {
+    hfc_embgraph_opts go;
+    hfc_embgraph_opts_default(&go);
+    go.n_nodes = (size_t)cmd.graph_nodes;
+    go.n_vertex_nodes = (size_t)cmd.graph_slots;
+    if (hfc_embgraph_opts_check(&go, welded->n_vertices) < 0) goto out;
+    if (hfc_embgraph_build(welded, &go, in, &graph) < 0) goto out;
+    if (graph_to_character(graph, wmap, ch) < 0) goto out;
+  }
+  if (!cmd.no_landmarks && hfc_rig_landmarks_attach(ch, NULL, in) < 0) {
+    hfc_warn("%s; the character has no landmarks", hfc_error_message());
+    hfc_error_clear();
+  }
+  t_extra = now_s() - t_extra;
   if (hfc_character_validate(ch, cmd.output) < 0) goto out;
+  if (cmd.preview && hfc_rig_preview_write(cmd.preview, ch, NULL) < 0) goto out;
   if (hfc_gltf_write(cmd.output, ch) < 0) goto out;
   hfc_info("%s: %zu vertices, %zu joints (%zu dofs), %zu influences; %zu joints given, %zu "
-           "placed, %zu projected inside, %zu centred; fit %.2f s, weights %.2f s, total %.2f s",
+           "placed, %zu projected inside, %zu centred; %zu graph nodes, %zu landmarks; fit %.2f "
+           "s, weights %.2f s, graph/rigidity/landmarks %.2f s, total %.2f s",
            cmd.output, ch->mesh->n_vertices, ch->skeleton.n_joints, ch->skeleton.n_dofs, K,
-           fr.n_given, fr.n_placed, fr.n_outside, fr.n_refined, t_fit, t_heat,
-           now_s() - t_start);
+           fr.n_given, fr.n_placed, fr.n_outside, fr.n_refined, ch->n_nodes, ch->n_landmarks,
+           t_fit, t_heat, t_extra, now_s() - t_start);
   status = 0;
 out:
   if (status) hfc_cli_fail(&TOOL);
@@ -340,5 +388,8 @@ out:
   free(ww);
   hfc_mesh_free(welded);
   free(wmap);
+  hfc_rigidity_table_free(rtab);
+  free(labels_s);
+  hfc_embgraph_free(graph);
   return status;
 }
