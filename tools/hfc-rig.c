@@ -25,6 +25,8 @@
 #include "rig/hfc_rig_landmarks.h"
 #include "rig/hfc_rig_preview.h"
 #include "rig/hfc_rigidity.h"
+#include "rig/hfc_triangulate.h"
+#include "io/hfc_studio.h"
 #include "rig/hfc_rigmesh.h"
 #include "rig/hfc_skeldef.h"
 #include "rig/hfc_skelfit.h"
@@ -46,7 +48,10 @@ static struct cmdline {
   const char *rigidity_table;
   int graph_slots;
   int no_graph, no_landmarks, no_albedo;
-} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0, 1.0, NULL, 4, 0, 0, 0};
+  const char *keypoints, *keypoints_subdir;
+  int scan_frame;
+} cmd = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, 4, 1.0, 0, 0, 1.0, NULL, 4, 0, 0, 0,
+         NULL, "keypoints", 0};
 
 static const hfc_opt OPTS[] = {
     {"output", 'o', HFC_OPT_STRING, &cmd.output, "OUT.glb", "character file to write", NULL, 0, 0},
@@ -56,6 +61,14 @@ static const hfc_opt OPTS[] = {
      NULL, 0, 0},
     {"joints", 'j', HFC_OPT_STRING, &cmd.joints, "FILE.json",
      "3D joint positions to fit the skeleton to (hifecap-joints JSON)", NULL, 0, 0},
+    {"keypoints", 0, HFC_OPT_STRING, &cmd.keypoints, "STUDIO",
+     "fit the skeleton to keypoints triangulated in this studio folder (e.g. the scan/ of "
+     "hfc-synth)",
+     NULL, 0, 0},
+    {"keypoints-subdir", 0, HFC_OPT_STRING, &cmd.keypoints_subdir, "DIR",
+     "OpenPose JSON folder inside STUDIO (keypoints; gt/keypoints for hfc-synth's)", NULL, 0, 0},
+    {"scan-frame", 0, HFC_OPT_INT, &cmd.scan_frame, "N", "frame whose keypoints are used (0)",
+     NULL, 0, 1000000000},
     {"labels", 0, HFC_OPT_STRING, &cmd.labels, "FILE",
      "per-vertex labels (one per line, one line per input vertex)", NULL, 0, 0},
     {"makehuman", 0, HFC_OPT_STRING, &cmd.makehuman, "DIR",
@@ -280,10 +293,29 @@ int main(int argc, char **argv) {
   double t_fit = now_s();
   hfc_skelfit_opts fo;
   hfc_skelfit_opts_default(&fo);
-  fo.refine = !cmd.no_refine && cmd.joints;
+  fo.refine = !cmd.no_refine && (cmd.joints || cmd.keypoints);
   hfc_skelfit_report fr = {0};
+  if (cmd.joints && cmd.keypoints) {
+    hfc_error_set(HFC_EINVAL, "give --joints or --keypoints, not both");
+    goto out;
+  }
   if (cmd.joints && hfc_joint_positions_read(cmd.joints, &jp) < 0) goto out;
-  if (hfc_skelfit_fit(def, jp, cmd.joints ? cmd.joints : skel, &fo, &fr) < 0) goto out;
+  if (cmd.keypoints) {
+    hfc_studio *studio = NULL;
+    hfc_tri_point pts[HFC_TRI_N_POINTS];
+    double X[3 * HFC_TRI_N_POINTS], conf[HFC_TRI_N_POINTS];
+    if (hfc_studio_open(cmd.keypoints, &studio) < 0) goto out;
+    int trc = hfc_tri_frame(studio, cmd.keypoints_subdir, cmd.scan_frame, NULL, pts);
+    hfc_studio_free(studio);
+    if (trc < 0) goto out;
+    for (int k = 0; k < HFC_TRI_N_POINTS; k++) {
+      memcpy(X + 3 * k, pts[k].X, sizeof pts[k].X);
+      conf[k] = pts[k].n_inliers ? pts[k].confidence : 0.0;
+    }
+    if (hfc_skelfit_joints_from_keypoints(def, X, conf, &jp) < 0) goto out;
+    hfc_info("%zu joints from the triangulated keypoints of %s", jp->n, cmd.keypoints);
+  }
+  if (hfc_skelfit_fit(def, jp, cmd.joints ? cmd.joints : (cmd.keypoints ? cmd.keypoints : skel), &fo, &fr) < 0) goto out;
   if (hfc_skelfit_refine(def, welded, &fo, &fr) < 0) goto out;
   if (cmd.save_skeleton && hfc_skeldef_write(cmd.save_skeleton, def) < 0) goto out;
   if (hfc_skeldef_to_skeleton(def, skel, &sk, &tails) < 0) goto out;

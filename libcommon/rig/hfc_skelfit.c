@@ -104,6 +104,71 @@ int hfc_joint_positions_read(const char *path, hfc_joint_positions **out) {
   return rc;
 }
 
+typedef struct kp_map {
+  int kp;                     /* index in the 137 order */
+  const char *body, *cmu_mb;  /* joint names */
+} kp_map;
+
+static const kp_map KP_MAP[] = {
+    {1, "neck", "Neck"},           {2, "r_shoulder", "RightArm"},  {3, "r_elbow", "RightForeArm"},
+    {4, "r_wrist", "RightHand"},   {5, "l_shoulder", "LeftArm"},   {6, "l_elbow", "LeftForeArm"},
+    {7, "l_wrist", "LeftHand"},    {8, "pelvis", "Hips"},          {9, "r_hip", "RightUpLeg"},
+    {10, "r_knee", "RightLeg"},    {11, "r_ankle", "RightFoot"},   {12, "l_hip", "LeftUpLeg"},
+    {13, "l_knee", "LeftLeg"},     {14, "l_ankle", "LeftFoot"},
+};
+static const char *const FINGERS[5] = {"thumb", "index", "middle", "ring", "pinky"};
+
+static int add_kp(hfc_joint_positions *p, const hfc_skeldef *d, const char *name, const double *X,
+                  const double *conf, int kp) {
+  if (!name || hfc_skeldef_find(d, name) < 0) return 0;
+  const double *x = X + 3 * kp;
+  if (!(conf[kp] > 0.0) || !isfinite(x[0]) || !isfinite(x[1]) || !isfinite(x[2])) return 0;
+  for (size_t q = 0; q < p->n; q++)
+    if (!strcmp(p->names[q], name)) return 0;
+  snprintf(p->names[p->n], HFC_CHARACTER_NAME_MAX, "%s", name);
+  memcpy(p->positions + 3 * p->n, x, 3 * sizeof *x);
+  p->confidence[p->n] = conf[kp] > 1.0 ? 1.0 : conf[kp];
+  p->n++;
+  return 1;
+}
+
+int hfc_skelfit_joints_from_keypoints(const hfc_skeldef *d, const double *X,
+                                      const double *confidence, hfc_joint_positions **out) {
+  *out = NULL;
+  size_t cap = sizeof KP_MAP / sizeof *KP_MAP + 2 * 15;
+  hfc_joint_positions *p = calloc(1, sizeof *p);
+  if (!p) return hfc_error_set(HFC_ENOMEM, "keypoints: out of memory");
+  HFC_NEW_ZEROED(p->names, cap);
+  HFC_NEW_ARRAY(p->positions, 3 * cap);
+  HFC_NEW_ARRAY(p->confidence, cap);
+  if (!p->names || !p->positions || !p->confidence) {
+    hfc_joint_positions_free(p);
+    return HFC_ENOMEM;
+  }
+  for (size_t k = 0; k < sizeof KP_MAP / sizeof *KP_MAP; k++) {
+    if (!add_kp(p, d, KP_MAP[k].body, X, confidence, KP_MAP[k].kp))
+      add_kp(p, d, KP_MAP[k].cmu_mb, X, confidence, KP_MAP[k].kp);
+  }
+  for (int side = 0; side < 2; side++) {
+    int base = side == 0 ? 25 : 46; /* left hand, right hand */
+    for (int f = 0; f < 5; f++)
+      for (int seg = 1; seg <= 3; seg++) {
+        char name[HFC_CHARACTER_NAME_MAX];
+        snprintf(name, sizeof name, "%c_%s%d", side == 0 ? 'l' : 'r', FINGERS[f], seg);
+        add_kp(p, d, name, X, confidence, base + 4 * f + seg);
+      }
+  }
+  if (!p->n) {
+    hfc_joint_positions_free(p);
+    return hfc_error_set(HFC_EINVAL,
+                         "keypoints: no keypoint maps onto a joint of skeleton '%s' (body or "
+                         "cmu_mb joint names expected)",
+                         d->name);
+  }
+  *out = p;
+  return HFC_OK;
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* Similarity (Horn's quaternion method) */
 

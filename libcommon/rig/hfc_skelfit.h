@@ -48,6 +48,17 @@ int hfc_joint_positions_parse(const void *buf, size_t n, const char *label,
                               hfc_joint_positions **out);
 int hfc_joint_positions_read(const char *path, hfc_joint_positions **out);
 
+/* Joint positions from the 137 triangulated keypoints (hfc_triangulate.h / hfc_makehuman.h
+ * order: BODY_25, left hand, right hand, face), for the joints of d that a built-in table
+ * names: BODY_25 neck, shoulders, elbows, wrists, mid-hip, hips, knees, ankles, and the hand
+ * points 1-3 (thumb), 5-7 (index), 9-11 (middle), 13-15 (ring), 17-19 (pinky) as the finger
+ * joints 1-3; joint names of the body template (l_shoulder, l_index1, pelvis, ...) or of
+ * MakeHuman's cmu_mb (LeftArm, LeftForeArm, LeftHand, Hips, LeftUpLeg, ...). X [3 * 137],
+ * confidence [137] (0 or NaN X: missing, skipped). *out: caller frees with
+ * hfc_joint_positions_free; HFC_EINVAL when no keypoint maps onto a joint of d. */
+int hfc_skelfit_joints_from_keypoints(const hfc_skeldef *d, const double *X,
+                                      const double *confidence, hfc_joint_positions **out);
+
 typedef struct hfc_skelfit_opts {
   double min_confidence; /* 0.1 */
   int refine;            /* 1: cross-section centroids (the inside projection always runs) */
