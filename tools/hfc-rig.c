@@ -178,6 +178,10 @@ int main(int argc, char **argv) {
     hfc_error_set(HFC_EINVAL, "%s: the character file must end in .glb or .gltf", cmd.output);
     return hfc_cli_exit(&TOOL, HFC_EINVAL);
   }
+  if (cmd.joints && cmd.keypoints) {
+    hfc_error_set(HFC_EINVAL, "give --joints or --keypoints, not both");
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
   double t_start = now_s();
   int status = 1;
   hfc_character *src = NULL, *ch = NULL;
@@ -295,10 +299,6 @@ int main(int argc, char **argv) {
   hfc_skelfit_opts_default(&fo);
   fo.refine = !cmd.no_refine && (cmd.joints || cmd.keypoints);
   hfc_skelfit_report fr = {0};
-  if (cmd.joints && cmd.keypoints) {
-    hfc_error_set(HFC_EINVAL, "give --joints or --keypoints, not both");
-    goto out;
-  }
   if (cmd.joints && hfc_joint_positions_read(cmd.joints, &jp) < 0) goto out;
   if (cmd.keypoints) {
     hfc_studio *studio = NULL;
