@@ -42,8 +42,9 @@ static void print_stats(const hfc_sfm_stats *st) {
 
 static struct {
   const char *images, *out, *work;
-  int matcher, per_folder, single, per_image, max_image_size, max_features, overlap, model;
-} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 2};
+  int matcher, per_folder, single, per_image, max_image_size, max_features, overlap, init_inl,
+      reg_inl, model;
+} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2};
 
 static const char *const MODEL_NAMES[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL",
                                           "OPENCV"};
@@ -58,6 +59,11 @@ static const hfc_opt SFM_OPTS[] = {
      "exhaustive|sequential", 0, 0},
     {"overlap", 0, HFC_OPT_INT, &sfm.overlap, "N",
      "sequential matcher: match each image with the next N (default 10)", NULL, 1, 1000},
+    {"init-min-inliers", 0, HFC_OPT_INT, &sfm.init_inl, "N",
+     "inlier matches the initial image pair needs (default 100; lower for small images)", NULL,
+     10, 100000},
+    {"reg-min-inliers", 0, HFC_OPT_INT, &sfm.reg_inl, "N",
+     "2D-3D inliers a new image needs to register (default 30)", NULL, 6, 100000},
     {"camera-per-folder", 0, HFC_OPT_FLAG, &sfm.per_folder, NULL,
      "one COLMAP camera per folder (default for DIR/camXX/ layouts)", NULL, 0, 0},
     {"single-camera", 0, HFC_OPT_FLAG, &sfm.single, NULL,
@@ -105,6 +111,8 @@ static int run_sfm(void) {
   o.max_image_size = sfm.max_image_size;
   o.max_features = sfm.max_features;
   o.overlap = sfm.overlap;
+  o.init_min_inliers = sfm.init_inl;
+  o.reg_min_inliers = sfm.reg_inl;
   o.camera_model = MODEL_NAMES[sfm.model];
   o.threads = hfc_threads_get();
   HFC_FORWARD_IF_ERROR(check_out_dir(sfm.out));

@@ -350,9 +350,13 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
   }
   HFC_CHECK_GOTO(rc, hfc_path_mkdirs(sparse), out);
   {
+    char ini[16], reg[16];
+    fmt_int(ini, sizeof ini, o->init_min_inliers > 0 ? o->init_min_inliers : 100);
+    fmt_int(reg, sizeof reg, o->reg_min_inliers > 0 ? o->reg_min_inliers : 30);
     const char *a[] = {"mapper", "--database_path", db, "--image_path", o->image_dir,
                        "--image_list_path", list, "--output_path", sparse, "--Mapper.num_threads",
-                       thr, NULL};
+                       thr, "--Mapper.init_min_num_inliers", ini,
+                       "--Mapper.abs_pose_min_num_inliers", reg, NULL};
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
   HFC_CHECK_GOTO(rc, read_largest(sparse, &m), out);

@@ -45,6 +45,8 @@ typedef struct hfc_sfm_opts {
   int max_image_size;       /* SiftExtraction.max_image_size, px; 0: COLMAP's default (3200) */
   int max_features;         /* SiftExtraction.max_num_features; 0: COLMAP's default (8192) */
   int overlap;              /* SequentialMatching.overlap; 0: COLMAP's default (10) */
+  int init_min_inliers;     /* Mapper.init_min_num_inliers; 0: COLMAP's default (100) */
+  int reg_min_inliers;      /* Mapper.abs_pose_min_num_inliers; 0: COLMAP's default (30) */
   const char *camera_model; /* COLMAP model name for new cameras; NULL: SIMPLE_RADIAL */
   int threads;              /* <= 0: all */
 } hfc_sfm_opts;
