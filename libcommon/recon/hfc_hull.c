@@ -136,5 +136,7 @@ int hfc_hull_n_views(const hfc_hull *h, const double X[3]) {
 }
 
 const hfc_image *hfc_hull_mask(const hfc_hull *h, size_t cam) { return h->mask[cam]; }
+const hfc_image *hfc_hull_mask_dilated(const hfc_hull *h, size_t cam) { return h->dilated[cam]; }
+int hfc_hull_min_views(const hfc_hull *h) { return h->min_views; }
 size_t hfc_hull_n_foreground(const hfc_hull *h, size_t cam) { return h->n_fg[cam]; }
 const hfc_studio *hfc_hull_studio(const hfc_hull *h) { return h->s; }

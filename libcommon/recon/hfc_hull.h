@@ -30,6 +30,11 @@ int hfc_hull_contains(const hfc_hull *h, const double X[3]);
 int hfc_hull_n_views(const hfc_hull *h, const double X[3]);
 /* The (undilated) 0/255 mask of camera cam. Borrowed. */
 const hfc_image *hfc_hull_mask(const hfc_hull *h, size_t cam);
+/* The mask of camera cam dilated by margin_px (the one hfc_hull_contains tests; the same image
+ * as hfc_hull_mask when the margin is 0). Borrowed. */
+const hfc_image *hfc_hull_mask_dilated(const hfc_hull *h, size_t cam);
+/* min_views as given to hfc_hull_create (at least 1). */
+int hfc_hull_min_views(const hfc_hull *h);
 /* Foreground pixel count of camera cam's mask. */
 size_t hfc_hull_n_foreground(const hfc_hull *h, size_t cam);
 /* The studio it was built on. Borrowed. */
