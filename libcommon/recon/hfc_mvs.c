@@ -26,7 +26,7 @@
 #define MAX_SWEEP 4096
 
 void hfc_mvs_opts_default(hfc_mvs_opts *o) {
-  o->margin_px = 2;
+  o->margin_px = -1;
   o->voxel = 0.004;
   o->n_neighbors = 2;
   o->max_angle = 75.0;
@@ -42,8 +42,8 @@ void hfc_mvs_opts_default(hfc_mvs_opts *o) {
 }
 
 int hfc_mvs_opts_check(const hfc_mvs_opts *o) {
-  HFC_RETURN_ERROR_IF(o->margin_px < 0 || o->margin_px > 100, HFC_EINVAL,
-                      "--margin: %d is not in [0, 100]", o->margin_px);
+  HFC_RETURN_ERROR_IF(o->margin_px < -1 || o->margin_px > 100, HFC_EINVAL,
+                      "--margin: %d is not in [-1, 100]", o->margin_px);
   HFC_RETURN_ERROR_IF(!(o->voxel >= 1e-4 && o->voxel <= 1.0), HFC_EINVAL,
                       "--voxel: %g is not in [0.0001, 1]", o->voxel);
   HFC_RETURN_ERROR_IF(o->n_neighbors < 1 || o->n_neighbors > 16, HFC_EINVAL,
@@ -854,8 +854,12 @@ static int depth_propagate(level *r, const float *prev_depth, const float *prev_
   return 0;
 }
 
-/* The passes of depth_propagate, then the min_ncc test. */
-static int depth_refine(level *r, const partner *P, int np, const hfc_mvs_opts *o) {
+/* The passes of depth_propagate, then the min_ncc test. A pixel that fails it at full
+ * resolution takes its half-resolution parent's depth when that one passed: inside uniform
+ * patches larger than the full-resolution window (the checks of a fabric) only the coarser
+ * window sees texture. */
+static int depth_refine(level *r, const level *c, const partner *P, int np,
+                        const hfc_mvs_opts *o) {
   size_t n = (size_t)r->w * r->h;
   float *d = NULL, *sc = NULL;
   uint8_t *sl = NULL;
@@ -870,8 +874,21 @@ static int depth_refine(level *r, const partner *P, int np, const hfc_mvs_opts *
     memcpy(sl, r->slant, n);
     HFC_CHECK_GOTO(rc, depth_propagate(r, d, sc, sl, P, np, o), out);
   }
-  for (size_t i = 0; i < n; i++)
-    if (r->depth[i] > 0 && r->score[i] < o->min_ncc) r->depth[i] = 0;
+  for (int y = 0; y < r->h; y++)
+    for (int x = 0; x < r->w; x++) {
+      size_t i = (size_t)y * r->w + x;
+      if (r->zmax[i] <= 0 || (r->depth[i] > 0 && r->score[i] >= o->min_ncc)) continue;
+      r->depth[i] = 0;
+      int px = x / 2, py = y / 2;
+      if (px >= c->w || py >= c->h) continue;
+      size_t ci = (size_t)py * c->w + px;
+      float z = c->depth[ci];
+      if (z > 0 && c->score[ci] >= o->min_ncc && z >= r->zmin[i] && z <= r->zmax[i]) {
+        r->depth[i] = z;
+        r->score[i] = c->score[ci];
+        r->slant[i] = c->slant[ci];
+      }
+    }
 out:
   free(d);
   free(sc);
@@ -1221,7 +1238,10 @@ int hfc_mvs_run(const hfc_studio *s, const char *masks_subdir, int64_t frame, hf
   vgrid g = {{0}, 0, {0}, NULL};
   int rc = 0;
   size_t nc = s->n_cameras;
-  HFC_CHECK_GOTO(rc, hfc_hull_create(s, masks_subdir, frame, o->margin_px, 2, &hull), out);
+  /* The hull engine's surface is the silhouettes' (no margin); the cpu engine's depth ranges
+   * get a margin so that a mask a pixel too tight does not cut the surface away. */
+  int margin = o->margin_px >= 0 ? o->margin_px : engine == HFC_MVS_HULL ? 0 : 2;
+  HFC_CHECK_GOTO(rc, hfc_hull_create(s, masks_subdir, frame, margin, 2, &hull), out);
   f.s = s;
   f.nc = nc;
   f.min_views = 2;
@@ -1293,7 +1313,7 @@ int hfc_mvs_run(const hfc_studio *s, const char *masks_subdir, int64_t frame, hf
     }
     HFC_CHECK_GOTO(rc, depth_coarse(&cd[r].half, Ph, np, o), out);
     HFC_CHECK_GOTO(rc, depth_fine(&cd[r].full, &cd[r].half, Pf, np, o), out);
-    HFC_CHECK_GOTO(rc, depth_refine(&cd[r].full, Pf, np, o), out);
+    HFC_CHECK_GOTO(rc, depth_refine(&cd[r].full, &cd[r].half, Pf, np, o), out);
     depth_normals(&cd[r]);
     if (hfc_log_get_level() >= HFC_LOG_DEBUG) {
       size_t nr = 0, nh = 0, nf = 0, nhr = 0;

@@ -32,7 +32,8 @@ typedef enum hfc_mvs_engine { HFC_MVS_CPU = 0, HFC_MVS_HULL = 1 } hfc_mvs_engine
 
 /* Plain data; hfc_mvs_opts_default fills the defaults below. Lengths in world units (metres). */
 typedef struct hfc_mvs_opts {
-  int margin_px;      /* masks dilated by this many pixels for the hull (2) */
+  int margin_px;      /* masks dilated by this many pixels for the hull (-1: the engine's
+                         default, 2 for cpu, 0 for hull) */
   double voxel;       /* hull voxel edge (0.004) */
   int n_neighbors;    /* stereo partner cameras per reference camera (2) */
   double max_angle;   /* partners see the hull centre at most this many degrees apart (75) */
