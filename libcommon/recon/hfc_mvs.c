@@ -189,7 +189,6 @@ static int hull_inside(const frame_ctx *f, const double X[3]) {
  * radius: the largest mask extent seen from that centre, back-projected, with a margin. */
 static int hull_region(frame_ctx *f, const size_t *fg_cams, size_t n_fg) {
   double A[9] = {0}, b[3] = {0};
-  double cu[64], cv[64];
   for (size_t k = 0; k < n_fg; k++) {
     size_t c = fg_cams[k];
     const hfc_image *m = f->mask[c];
@@ -211,7 +210,6 @@ static int hull_region(frame_ctx *f, const size_t *fg_cams, size_t n_fg) {
         A[3 * i + j] += P;
         b[i] += P * f->cm[c].C[j];
       }
-    if (k < 64) cu[k] = su / n, cv[k] = sv / n;
   }
   double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
                A[2] * (A[3] * A[7] - A[4] * A[6]);
@@ -243,7 +241,6 @@ static int hull_region(frame_ctx *f, const size_t *fg_cams, size_t n_fg) {
     double rc = (sqrt(far2) + 2) * Y[2] / fmin(f->cm[c].fx, f->cm[c].fy);
     if (rc > r) r = rc;
   }
-  (void)cu, (void)cv;
   f->radius = 1.25 * r;
   return 0;
 }
@@ -1147,7 +1144,6 @@ static int hull_points(const frame_ctx *f, const vgrid *g, cam_data *cd, hfc_mes
     *out = m;
     return 0;
   }
-  int *zs = NULL;
   size_t *zoff = NULL;
   HFC_NEW_ZEROED(zoff, (size_t)g->n[2] + 1);
   if (!zoff) {
@@ -1219,7 +1215,6 @@ static int hull_points(const frame_ctx *f, const vgrid *g, cam_data *cd, hfc_mes
   *out = m;
   m = NULL;
 out:
-  free(zs);
   free(zoff);
   hfc_mesh_free(m);
   return rc;
