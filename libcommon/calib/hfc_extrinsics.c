@@ -510,8 +510,8 @@ int hfc_extr_calibrate(const hfc_extr_problem *p, const hfc_extr_opts *o, hfc_ex
       list_names(outside, sizeof outside, p, mask, 0, 12);
       list_names(inside, sizeof inside, p, mask, 1, 4);
       HFC_FAIL_GOTO(rc, out, HFC_EMISMATCH,
-                    "%s: never %s the board in a frame together with the other cameras "
-                    "(%s are linked)",
+                    "%s: never %s the board in the same frame as %s, directly or through "
+                    "other cameras (no board frame links them)",
                     outside, nc - best_n > 1 ? "see" : "sees", inside);
     }
   }

@@ -126,8 +126,9 @@ typedef struct hfc_extr_result {
 
 void hfc_extr_result_free(hfc_extr_result *r);
 
-/* Calibrates. Errors name the camera: "cam05: never sees a board frame together with the
- * other cameras (cam00 ... cam04 are linked)", "cam03: no board view with >= 6 corners". */
+/* Calibrates. Errors name the camera: "cam05: never sees the board in the same frame as
+ * cam00, cam01, cam02, cam03, ..., directly or through other cameras (no board frame links
+ * them)", "cam03: no board view with >= 6 corners in any frame". */
 int hfc_extr_calibrate(const hfc_extr_problem *p, const hfc_extr_opts *o, hfc_extr_result **out);
 
 /* PnP of one planar view (step 1): board-to-camera R, t with x_cam = R X_board + t. Fails with
