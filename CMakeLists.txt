@@ -73,7 +73,7 @@ endif()
 
 find_package(OpenMP REQUIRED COMPONENTS C CXX)
 find_package(OpenImageIO CONFIG REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d aruco)
 find_package(cJSON CONFIG REQUIRED)
 # Optional: data-parallel training (libcommon/nn/hfc_nn_dist.c is a stub without it).
 find_package(MPI COMPONENTS C)

@@ -33,12 +33,16 @@ typedef struct hfc_board {
   double square;  /* square side, metres, > 0 */
   double marker;  /* ChArUco marker side, metres, 0 < marker < square; ignored for chessboards */
   int dictionary; /* ChArUco: hfc_aruco_dict (shim/hfc_aruco_shim.h), e.g. 5 = DICT_5X5_100 */
+  /* Chessboard: cornerSubPix half window (px); 0 = automatic: 11 as OpenCV's calibration sample
+   * (which reproduces OpenCV's published calibration of its sample photos), capped at 0.55 x the
+   * smallest corner spacing in the image so that small boards are not blurred together. */
+  int subpix_window;
 } hfc_board;
 
 /* Largest cols or rows accepted. */
 #define HFC_BOARD_MAX_SIDE 63
 
-/* A chessboard of cols x rows inner corners, square metres. */
+/* A chessboard of cols x rows inner corners, square metres (subpix_window 0). */
 hfc_board hfc_board_chessboard(int cols, int rows, double square);
 /* A ChArUco board of cols x rows inner corners; dictionary as hfc_aruco_dict. */
 hfc_board hfc_board_charuco(int cols, int rows, double square, double marker, int dictionary);
