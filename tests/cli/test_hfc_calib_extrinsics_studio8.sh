@@ -107,7 +107,7 @@ if expect_ok "$CAL" extrinsics --pattern chessboard --cols 9 --rows 6 --square 0
     fail "8 images named camXX"
   rms=$(rms_of "$LAST_STDOUT")
   assert_near "$rms" 0.15 0.15 "(chessboard RMS below 0.3 px)"
-  # 24 frames give 50 views: the centres come to ~1.6 mm here; the unit test's 72 frames
+  # 24 frames give 50 views: the centres come to ~2.5 mm here; the unit test's 72 frames
   # (tests/unit/test_extrinsics.c, test_rig_rendered) hold the 1 mm of criterion 2.
   if python3 "$T/check.py" "$B" "$T/out" 1 board 1 3e-3; then pass; else fail "criterion 2"; fi
   assert_no_temp "$T/out"

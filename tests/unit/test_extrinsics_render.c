@@ -153,8 +153,8 @@ static void test_rig_rendered(void **s) {
          worst_c * 1e3, worst_f * 100, r->ba_seconds);
   assert_true(nv >= 2 * N_DETECT_FRAMES);
   assert_true(worst_rot < 0.05);
-  /* Measured 1.39 mm: the world (one board 3 m away) is the limit at this detection noise
-   * (0.08 px); criterion 2's 1 mm holds at 0.05 px with 362 views (test_extrinsics.c). */
+  /* Measured 1.32 mm: the world (one board 3 m away) is the limit at this detection noise
+   * (0.075 px); criterion 2's 1 mm holds at 0.05 px with 362 views (test_extrinsics.c). */
   assert_true(worst_c < 2e-3);
   assert_true(worst_f < 0.002);
   assert_true(r->rms < 0.3);
