@@ -40,5 +40,8 @@ else
 endif
 VIEWS := $(foreach c,$(SEL_CAMERAS),$(foreach f,$(SEL_FRAMES),$(c)/$(f)))
 SCAN_VIEWS := $(foreach c,$(CAMERAS),$(foreach f,$(SCAN_FRAMES),$(c)/$(f)))
+# The scan views the per-image targets (masks, keypoints) run: none when FRAME= names a
+# performance frame, the selected cameras' otherwise.
+SEL_SCAN_VIEWS := $(if $(FRAME),,$(foreach c,$(SEL_CAMERAS),$(foreach f,$(SCAN_FRAMES),$(c)/$(f))))
 # "000000 000003" -> "0,3" (the tools' --frames lists)
 frame_list = $(shell printf '%s\n' $(1) | awk '{ printf "%s%d", (NR > 1 ? "," : ""), $$0 + 0 }')

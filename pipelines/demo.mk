@@ -14,7 +14,7 @@ demo: demo-files
 	@echo "  keypoints/    OpenPose JSON per camera and frame, checked by hfc-kpconv (camXX/NNNNNN_keypoints.json)"
 	$(if $(filter $(MVS),$(DATASET)),@echo "  mvs/          per-frame point clouds from hfc-mvs --engine $(MVS_ENGINE) (NNNNNN.ply)")
 	$(if $(filter $(CHAMFER),$(DATASET)),@echo "  chamfer/      per-frame Chamfer supervision clouds from hfc-chamfer (NNNNNN.ply, $(CHAMFER_POINTS) points)")
-	$(if $(SCAN_FRAMES),@echo "  scan/         the rest-pose scan: images, masks, keypoints and MVS clouds of $(words $(SCAN_FRAMES)) frame(s)")
+	$(if $(SCAN_FRAMES),@echo "  scan/         the rest-pose scan ($(words $(SCAN_FRAMES)) frames): images; masks; keypoints and MVS clouds")
 	$(if $(filter $(TEMPLATE),$(DATASET)),@echo "  template/     template.ply: the scanned template from hfc-template ($(TEMPLATE_VERTICES) vertices, vertex albedo)")
 	$(if $(filter $(CHARACTER),$(DATASET)),@echo "  rig/          character.glb: the rigged character from hfc-rig (glTF 2.0; docs/formats.md)")
 	$(if $(LIGHTING),@echo "  lighting.txt  per-camera SH lighting from hfc-lightfit")

@@ -5,7 +5,7 @@ MASKS := $(VIEWS:%=$(S)/masks/%.png)
 SCAN_MASKS := $(SCAN_VIEWS:%=$(S)/scan/masks/%.png)
 
 .PHONY: masks
-masks: $(MASKS) $(SCAN_MASKS)
+masks: $(MASKS) $(SEL_SCAN_VIEWS:%=$(S)/scan/masks/%.png)
 
 $(S)/masks/%.png: $(S)/images/%.png $(SYNTH_DONE) | $(BIN)/hfc-key
 	@mkdir -p $(@D)

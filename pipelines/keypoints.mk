@@ -9,7 +9,7 @@ KEYPOINTS := $(VIEWS:%=$(S)/keypoints/%_keypoints.json)
 SCAN_KEYPOINTS := $(SCAN_VIEWS:%=$(S)/scan/keypoints/%_keypoints.json)
 
 .PHONY: keypoints
-keypoints: $(KEYPOINTS) $(SCAN_KEYPOINTS)
+keypoints: $(KEYPOINTS) $(SEL_SCAN_VIEWS:%=$(S)/scan/keypoints/%_keypoints.json)
 
 $(S)/keypoints/%_keypoints.json: $(KP_SRC)/%_keypoints.json $(SYNTH_DONE) | $(BIN)/hfc-kpconv
 	@mkdir -p $(@D)

@@ -14,6 +14,8 @@ N_SCAN_FRAMES := $(call hfc_synth_count,--scan-frames,--scan-frames,1,3)
 CAMERAS := $(call hfc_seq,cam%02d,$(N_CAMERAS))
 FRAMES := $(call hfc_seq,%06d,$(N_FRAMES))
 SCAN_FRAMES := $(call hfc_seq,%06d,$(N_SCAN_FRAMES))
+# hfc-synth's scan turns the actor by 360 / (cameras x scan frames) degrees per scan frame.
+TURNTABLE_DEG := $(shell awk 'BEGIN { print 360 / ($(N_CAMERAS) * $(N_SCAN_FRAMES) + ($(N_SCAN_FRAMES) == 0)) }')
 CALIB_SOURCE ?= synth
 KEYPOINTS_FROM ?= gt/keypoints
 LIGHTING_MESHES ?= gt/meshes/%06d.ply

@@ -4,9 +4,10 @@
 STUDIO ?= $(HFC_ROOT)/demo-out
 THREADS ?= 0
 
-# hfc-synth options: 4 cameras x 2 frames of 256x256 and one rest-pose scan frame, no
+# hfc-synth options: 8 cameras (stereo needs neighbours within about 45 degrees) x 2 frames
+# of 256x256 and one rest-pose scan frame, no
 # calibration boards (the cameras come from hfc-synth: CALIB_SOURCE=synth).
-SYNTH_OPTS ?= --preset tiny --cameras 4 --frames 2 --size 256x256 --seed 1 --scan-frames 1 --board-frames 0
+SYNTH_OPTS ?= --preset tiny --cameras 8 --frames 2 --size 256x256 --seed 1 --scan-frames 1 --board-frames 0
 include $(HFC_ROOT)/pipelines/synth-config.mk
 
 # Stage options (each tool's --help lists its options).
@@ -18,7 +19,7 @@ CHAMFER_POINTS ?= 4000
 CHAMFER_OPTS ?=
 TEMPLATE_VERTICES ?= 3000
 TEMPLATE_OPTS ?=
-RIG_SKELETON ?= cmu_mb
+RIG_SKELETON ?= body
 RIG_OPTS ?=
 LIGHTFIT_OPTS ?= --ssaa 3
 # Tile of the contact sheet (one column per camera and frame), and its frames.

@@ -332,7 +332,16 @@ int hfc_supervision_extract(const hfc_studio *s, const hfc_mesh *cloud, const ch
     if (!isfinite(cloud->positions[i]))
       HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: vertex %zu has a non-finite coordinate", label,
                     i / 3);
-  if (n == 0) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: the cloud has no points", label);
+  if (n == 0) {
+    /* hfc-mvs writes an empty cloud for a frame without the actor; the supervision of such a
+     * frame is empty too, so that one empty frame does not stop a whole dataset. */
+    hfc_warn("%s: the cloud has no points; the supervision cloud is empty", label);
+    HFC_CHECK_GOTO(rc, hfc_mesh_create(0, 0, 0, HFC_MESH_NORMALS, &m), out);
+    *out = m;
+    m = NULL;
+    if (stats) *stats = st;
+    goto out;
+  }
 
   /* 1. crop */
   HFC_CHECK_GOTO(

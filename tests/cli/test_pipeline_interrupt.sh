@@ -7,7 +7,7 @@
 [ -n "${HFC_DATA_DIR:-}" ] && [ -f "$HFC_DATA_DIR/makehuman/mesh/base.obj" ] ||
   { echo "SKIP: HFC_DATA_DIR (MakeHuman assets) missing"; exit 77; }
 command -v setsid >/dev/null || { echo "SKIP: setsid missing"; exit 77; }
-OPTS="--cameras 4 --frames 2 --size 160x160 --scan-frames 1 --board-frames 0"
+OPTS="--cameras 8 --frames 2 --size 128x128 --scan-frames 1 --board-frames 0"
 MK=(make -s -f "$HFC_SOURCE_DIR/Makefile.pipeline" SYNTH_OPTS="$OPTS" THREADS=1
     TEMPLATE_VERTICES=1500 CHAMFER_POINTS=1500 HFC_BUILD_DIR="$(dirname "$HFC_BIN")")
 

@@ -7,7 +7,7 @@
 [ -n "${HFC_DATA_DIR:-}" ] && [ -f "$HFC_DATA_DIR/makehuman/mesh/base.obj" ] ||
   { echo "SKIP: HFC_DATA_DIR (MakeHuman assets) missing"; exit 77; }
 S="$T/my studio"
-OPTS="--cameras 4 --frames 4 --size 160x160 --scan-frames 1 --board-frames 0"
+OPTS="--cameras 8 --frames 4 --size 128x128 --scan-frames 1 --board-frames 0"
 MK=(make -s -f "$HFC_SOURCE_DIR/Makefile.pipeline" STUDIO="$S" SYNTH_OPTS="$OPTS" THREADS=1
     TEMPLATE_VERTICES=1500 CHAMFER_POINTS=1500 HFC_BUILD_DIR="$(dirname "$HFC_BIN")")
 
@@ -15,7 +15,7 @@ expect_ok "${MK[@]}" help
 for t in synth calib masks dt keypoints mvs chamfer template rig lighting dataset demo clean; do
   assert_grep "^  $t " "$LAST_STDOUT"
 done
-assert_grep 'CAMERAS=cam00 cam01 cam02 cam03 \(4\)' "$LAST_STDOUT"
+assert_grep 'CAMERAS=cam00 cam01 cam02 cam03 cam04 cam05 cam06 cam07 \(8\)' "$LAST_STDOUT"
 
 # One item: a single mask, nothing else.
 expect_ok "${MK[@]}" masks CAM=cam02 FRAME=1
