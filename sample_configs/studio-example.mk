@@ -31,6 +31,10 @@ CALIB_PATTERN ?= chessboard
 CALIB_COLS ?= 9
 CALIB_ROWS ?= 6
 CALIB_SQUARE ?= 0.025
+# The world frame: --world-board F (board of frame F) or --floor F (that board lies on the floor, Z up).
+CALIB_WORLD_OPTS ?= --floor 0
+CALIB_INTRINSICS_OPTS ?= --fix-aspect
+CALIB_EXTRINSICS_OPTS ?=
 
 # Keying options (hfc-key --help): e.g. --despill, --alpha for soft mattes.
 KEY_OPTS ?=
