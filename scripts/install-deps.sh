@@ -18,13 +18,13 @@ libopencv-contrib-dev| ChArUco boards (aruco): the synthetic studio's board text
 libopenimageio-dev   | reading and writing PNG, JPEG, TIFF and EXR
 libpng-dev           | silent, whole-file-checked PNG decoding (OpenImageIO's reader prints to stderr)
 openimageio-tools    | oiiotool: the benchmark baseline and CLI test inspection
-libceres-dev         | bundle adjustment, lighting and template fits (planned stages)
-libpcl-dev           | point-cloud filtering and Poisson surface reconstruction (planned stages)
-libflann-dev         | kd-trees through FLANN's C API (Chamfer distances, planned)
+libceres-dev         | bundle adjustment of the calibration (hfc-calib extrinsics)
+libpcl-dev           | point-cloud filtering (hfc-chamfer) and Poisson surface reconstruction (hfc-template)
+libflann-dev         | kd-trees through FLANN's C API (Chamfer and Hausdorff distances)
 libeigen3-dev        | linear algebra inside the C++ shims
 libopenblas-dev      | CBLAS sgemm for the networks (found with pkg-config openblas)
 libdnnl-dev          | oneDNN fast convolutions for the networks (optional; else im2col + BLAS)
-libsuitesparse-dev   | CHOLMOD sparse Cholesky for automatic skinning weights (planned)
+libsuitesparse-dev   | CHOLMOD sparse Cholesky for the bone-heat skinning weights (hfc-rig)
 libassimp-dev        | FBX loading of rigged assets (planned; glTF is read by our own code)
 libcjson-dev         | JSON: OpenPose keypoints, safetensors headers, glTF, MakeHuman rigs
 libcmocka-dev        | unit-test framework
@@ -36,8 +36,8 @@ python3              | the safetensors layout test (standard library only; skipp
 locales              | localedef, for the test that text formats ignore a comma-decimal locale
 libopenmpi-dev       | data-parallel training over MPI (optional; else a stub)
 openmpi-bin          | mpirun for the MPI test (skipped without it)
-slurm-wlm            | the Slurm launcher test on a one-node cluster (planned)
-munge                | authentication that Slurm needs (planned)
+slurm-wlm            | the Slurm launcher test on a one-node cluster (LAUNCHER=slurm)
+munge                | authentication that Slurm needs
 "
 
 names() { echo "$PACKAGES" | awk -F'|' 'NF>1 { gsub(/ /, "", $1); print $1 }'; }
