@@ -43,8 +43,8 @@ static void print_stats(const hfc_sfm_stats *st) {
 static struct {
   const char *images, *out, *work;
   int matcher, per_folder, single, per_image, max_image_size, max_features, overlap, init_inl,
-      reg_inl, model;
-} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2};
+      reg_inl, model, seed;
+} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0};
 
 static const char *const MODEL_NAMES[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL",
                                           "OPENCV"};
@@ -77,6 +77,9 @@ static const hfc_opt SFM_OPTS[] = {
     {"camera-model", 0, HFC_OPT_CHOICE, &sfm.model, "MODEL",
      "COLMAP camera model to estimate (default SIMPLE_RADIAL)",
      "SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV", 0, 0},
+    {"seed", 0, HFC_OPT_INT, &sfm.seed, "N",
+     "COLMAP --random_seed for every step (default 0; see docs on repeatability)",
+     NULL, 0, 2147483647},
     {"work", 0, HFC_OPT_STRING, &sfm.work, "DIR",
      "COLMAP's database, log and raw models (default OUT/colmap-work)", NULL, 0, 0},
     {0}};
@@ -115,6 +118,7 @@ static int run_sfm(void) {
   o.reg_min_inliers = sfm.reg_inl;
   o.camera_model = MODEL_NAMES[sfm.model];
   o.threads = hfc_threads_get();
+  o.seed = sfm.seed;
   HFC_FORWARD_IF_ERROR(check_out_dir(sfm.out));
   if (sfm.work)
     snprintf(work, sizeof work, "%s", sfm.work);

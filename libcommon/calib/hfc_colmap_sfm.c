@@ -296,7 +296,7 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
   char **names = NULL;
   size_t n = 0;
   hfc_colmap_model *m = NULL;
-  char log[PATH_CAP], db[PATH_CAP], list[PATH_CAP], sparse[PATH_CAP], thr[16], mis[16], mnf[16];
+  char log[PATH_CAP], db[PATH_CAP], list[PATH_CAP], sparse[PATH_CAP], thr[16], mis[16], mnf[16], seed[16];
   *out = NULL;
   HFC_CHECK_GOTO(rc, hfc_colmap_list_images(o->image_dir, &names, &n, &has_folders), out);
   int cams = o->cameras;
@@ -311,8 +311,11 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
   fmt_int(thr, sizeof thr, o->threads > 0 ? o->threads : -1);
   fmt_int(mis, sizeof mis, o->max_image_size > 0 ? o->max_image_size : 3200);
   fmt_int(mnf, sizeof mnf, o->max_features > 0 ? o->max_features : 8192);
+  /* COLMAP seeds only the thread that parses the options; worker threads seed themselves from
+   * the clock, so the seed makes a run reproducible only where the work stays on that thread. */
+  fmt_int(seed, sizeof seed, o->seed > 0 ? o->seed : 0);
   {
-    const char *a[32];
+    const char *a[34];
     int k = 0;
     a[k++] = "feature_extractor";
     a[k++] = "--database_path", a[k++] = db;
@@ -328,6 +331,7 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
     a[k++] = "--SiftExtraction.max_image_size", a[k++] = mis;
     a[k++] = "--SiftExtraction.max_num_features", a[k++] = mnf;
     a[k++] = "--SiftExtraction.num_threads", a[k++] = thr;
+    a[k++] = "--random_seed", a[k++] = seed;
     a[k] = NULL;
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
@@ -336,8 +340,8 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
     fmt_int(ovl, sizeof ovl, o->overlap > 0 ? o->overlap : 10);
     const char *a[] = {o->matcher == HFC_SFM_SEQUENTIAL ? "sequential_matcher" : "exhaustive_matcher",
                        "--database_path", db, "--SiftMatching.use_gpu", "0",
-                       "--SiftMatching.num_threads", thr, NULL, NULL, NULL};
-    if (o->matcher == HFC_SFM_SEQUENTIAL) a[7] = "--SequentialMatching.overlap", a[8] = ovl;
+                       "--SiftMatching.num_threads", thr, "--random_seed", seed, NULL, NULL, NULL};
+    if (o->matcher == HFC_SFM_SEQUENTIAL) a[9] = "--SequentialMatching.overlap", a[10] = ovl;
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
   HFC_CHECK_GOTO(rc, hfc_path_join(sparse, sizeof sparse, o->work_dir, "sparse"), out);
@@ -356,7 +360,7 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
     const char *a[] = {"mapper", "--database_path", db, "--image_path", o->image_dir,
                        "--image_list_path", list, "--output_path", sparse, "--Mapper.num_threads",
                        thr, "--Mapper.init_min_num_inliers", ini,
-                       "--Mapper.abs_pose_min_num_inliers", reg, NULL};
+                       "--Mapper.abs_pose_min_num_inliers", reg, "--random_seed", seed, NULL};
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
   HFC_CHECK_GOTO(rc, read_largest(sparse, &m), out);

@@ -49,6 +49,7 @@ typedef struct hfc_sfm_opts {
   int reg_min_inliers;      /* Mapper.abs_pose_min_num_inliers; 0: COLMAP's default (30) */
   const char *camera_model; /* COLMAP model name for new cameras; NULL: SIMPLE_RADIAL */
   int threads;              /* <= 0: all */
+  int seed;                 /* --random_seed of every COLMAP command; < 0 refused by the CLI */
 } hfc_sfm_opts;
 
 /* Summary of a model. */
