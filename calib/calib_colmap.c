@@ -43,8 +43,8 @@ static void print_stats(const hfc_sfm_stats *st) {
 static struct {
   const char *images, *out, *work;
   int matcher, per_folder, single, per_image, max_image_size, max_features, overlap, init_inl,
-      reg_inl, model;
-} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2};
+      reg_inl, model, seed, attempts;
+} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 4};
 
 static const char *const MODEL_NAMES[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL",
                                           "OPENCV"};
@@ -77,6 +77,13 @@ static const hfc_opt SFM_OPTS[] = {
     {"camera-model", 0, HFC_OPT_CHOICE, &sfm.model, "MODEL",
      "COLMAP camera model to estimate (default SIMPLE_RADIAL)",
      "SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV", 0, 0},
+    {"seed", 0, HFC_OPT_INT, &sfm.seed, "N",
+     "COLMAP --random_seed for every step (default 0; see docs on repeatability)",
+     NULL, 0, 2147483647},
+    {"mapper-attempts", 0, HFC_OPT_INT, &sfm.attempts, "N",
+     "mapper runs with seeds SEED, SEED+1, ... on the one database; the model with the most "
+     "registered images is kept (default 4; stops early when all are registered)",
+     NULL, 1, 100},
     {"work", 0, HFC_OPT_STRING, &sfm.work, "DIR",
      "COLMAP's database, log and raw models (default OUT/colmap-work)", NULL, 0, 0},
     {0}};
@@ -115,6 +122,8 @@ static int run_sfm(void) {
   o.reg_min_inliers = sfm.reg_inl;
   o.camera_model = MODEL_NAMES[sfm.model];
   o.threads = hfc_threads_get();
+  o.seed = sfm.seed;
+  o.mapper_attempts = sfm.attempts;
   HFC_FORWARD_IF_ERROR(check_out_dir(sfm.out));
   if (sfm.work)
     snprintf(work, sizeof work, "%s", sfm.work);

@@ -15,6 +15,7 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_atomic.h"
 #include "core/hfc_error.h"
+#include "core/hfc_log.h"
 #include "core/hfc_path.h"
 #include "io/hfc_image_io.h"
 
@@ -296,7 +297,7 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
   char **names = NULL;
   size_t n = 0;
   hfc_colmap_model *m = NULL;
-  char log[PATH_CAP], db[PATH_CAP], list[PATH_CAP], sparse[PATH_CAP], thr[16], mis[16], mnf[16];
+  char log[PATH_CAP], db[PATH_CAP], list[PATH_CAP], sparse[PATH_CAP], thr[16], mis[16], mnf[16], seed[16];
   *out = NULL;
   HFC_CHECK_GOTO(rc, hfc_colmap_list_images(o->image_dir, &names, &n, &has_folders), out);
   int cams = o->cameras;
@@ -311,8 +312,11 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
   fmt_int(thr, sizeof thr, o->threads > 0 ? o->threads : -1);
   fmt_int(mis, sizeof mis, o->max_image_size > 0 ? o->max_image_size : 3200);
   fmt_int(mnf, sizeof mnf, o->max_features > 0 ? o->max_features : 8192);
+  /* COLMAP seeds only the thread that parses the options; worker threads seed themselves from
+   * the clock, so the seed makes a run reproducible only where the work stays on that thread. */
+  fmt_int(seed, sizeof seed, o->seed > 0 ? o->seed : 0);
   {
-    const char *a[32];
+    const char *a[34];
     int k = 0;
     a[k++] = "feature_extractor";
     a[k++] = "--database_path", a[k++] = db;
@@ -328,6 +332,7 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
     a[k++] = "--SiftExtraction.max_image_size", a[k++] = mis;
     a[k++] = "--SiftExtraction.max_num_features", a[k++] = mnf;
     a[k++] = "--SiftExtraction.num_threads", a[k++] = thr;
+    a[k++] = "--random_seed", a[k++] = seed;
     a[k] = NULL;
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
@@ -336,30 +341,58 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
     fmt_int(ovl, sizeof ovl, o->overlap > 0 ? o->overlap : 10);
     const char *a[] = {o->matcher == HFC_SFM_SEQUENTIAL ? "sequential_matcher" : "exhaustive_matcher",
                        "--database_path", db, "--SiftMatching.use_gpu", "0",
-                       "--SiftMatching.num_threads", thr, NULL, NULL, NULL};
-    if (o->matcher == HFC_SFM_SEQUENTIAL) a[7] = "--SequentialMatching.overlap", a[8] = ovl;
+                       "--SiftMatching.num_threads", thr, "--random_seed", seed, NULL, NULL, NULL};
+    if (o->matcher == HFC_SFM_SEQUENTIAL) a[9] = "--SequentialMatching.overlap", a[10] = ovl;
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
-  HFC_CHECK_GOTO(rc, hfc_path_join(sparse, sizeof sparse, o->work_dir, "sparse"), out);
-  for (int k = 0; k < 1000; k++) {
-    char p[PATH_CAP], nm[16];
-    snprintf(nm, sizeof nm, "%d", k);
-    HFC_CHECK_GOTO(rc, hfc_path_join(p, sizeof p, sparse, nm), out);
-    if (!is_dir(p)) break;
-    HFC_CHECK_GOTO(rc, clear_model_dir(p), out);
-  }
-  HFC_CHECK_GOTO(rc, hfc_path_mkdirs(sparse), out);
-  {
+  /* The mapper's result hangs on RANSAC luck at the view graph's weak links (a chain of
+   * neighbouring photos), and COLMAP's worker threads seed from the clock, so one run can stop
+   * at half the images. The mapper is cheap next to matching: several seeds on the one
+   * database, keeping the largest model, make the outcome robust. */
+  int attempts = o->mapper_attempts > 0 ? o->mapper_attempts : 1;
+  char best_dir[PATH_CAP] = "";
+  for (int at = 0; at < attempts; at++) {
+    char nm_dir[32], aseed[16];
+    snprintf(nm_dir, sizeof nm_dir, at == 0 ? "sparse" : "sparse-%d", at);
+    HFC_CHECK_GOTO(rc, hfc_path_join(sparse, sizeof sparse, o->work_dir, nm_dir), out);
+    for (int k = 0; k < 1000; k++) {
+      char p[PATH_CAP], nm[16];
+      snprintf(nm, sizeof nm, "%d", k);
+      HFC_CHECK_GOTO(rc, hfc_path_join(p, sizeof p, sparse, nm), out);
+      if (!is_dir(p)) break;
+      HFC_CHECK_GOTO(rc, clear_model_dir(p), out);
+    }
+    HFC_CHECK_GOTO(rc, hfc_path_mkdirs(sparse), out);
+    fmt_int(aseed, sizeof aseed, (o->seed > 0 ? o->seed : 0) + at);
     char ini[16], reg[16];
     fmt_int(ini, sizeof ini, o->init_min_inliers > 0 ? o->init_min_inliers : 100);
     fmt_int(reg, sizeof reg, o->reg_min_inliers > 0 ? o->reg_min_inliers : 30);
     const char *a[] = {"mapper", "--database_path", db, "--image_path", o->image_dir,
                        "--image_list_path", list, "--output_path", sparse, "--Mapper.num_threads",
                        thr, "--Mapper.init_min_num_inliers", ini,
-                       "--Mapper.abs_pose_min_num_inliers", reg, NULL};
+                       "--Mapper.abs_pose_min_num_inliers", reg, "--random_seed", aseed, NULL};
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
+    hfc_colmap_model *cand = NULL;
+    if (read_largest(sparse, &cand) < 0) {
+      if (at + 1 < attempts || m) {
+        hfc_error_clear(); /* this seed made no model; another may */
+        continue;
+      }
+      rc = hfc_error_code();
+      goto out;
+    }
+    hfc_debug("%s: mapper seed %s registered %zu of %zu images", sparse, aseed, cand->n_images, n);
+    if (!m || cand->n_images > m->n_images) {
+      hfc_colmap_model_free(m);
+      m = cand;
+      snprintf(best_dir, sizeof best_dir, "%s", sparse);
+    } else {
+      hfc_colmap_model_free(cand);
+    }
+    if (m->n_images >= n) break;
   }
-  HFC_CHECK_GOTO(rc, read_largest(sparse, &m), out);
+  if (!m) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: COLMAP's mapper reconstructed nothing", sparse);
+  snprintf(sparse, sizeof sparse, "%s", best_dir);
   if (cams == HFC_SFM_CAMERA_PER_FOLDER)
     HFC_CHECK_GOTO(rc, hfc_colmap_check_per_folder(m, sparse), out);
   if (cams == HFC_SFM_SINGLE_CAMERA && m->n_cameras != 1)

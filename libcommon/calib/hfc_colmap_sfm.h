@@ -49,6 +49,10 @@ typedef struct hfc_sfm_opts {
   int reg_min_inliers;      /* Mapper.abs_pose_min_num_inliers; 0: COLMAP's default (30) */
   const char *camera_model; /* COLMAP model name for new cameras; NULL: SIMPLE_RADIAL */
   int threads;              /* <= 0: all */
+  int seed;                 /* --random_seed of every COLMAP command; < 0 refused by the CLI */
+  int mapper_attempts;      /* mapper runs on the one database with seeds seed, seed + 1, ...;
+                               the model with the most registered images is kept (the first on
+                               a tie); stops early once every image is registered. 0: 1 */
 } hfc_sfm_opts;
 
 /* Summary of a model. */
