@@ -58,14 +58,13 @@ out:
   return rc;
 }
 
-int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t *n_out) {
+int hfc_calib_residuals_parse(const void *buf, size_t n, const char *path,
+                              hfc_calib_residual **out, size_t *n_out) {
   *out = NULL;
   *n_out = 0;
-  uint8_t *buf = NULL;
-  size_t n = 0, cap = 0, count = 0;
+  size_t cap = 0, count = 0;
   hfc_calib_residual *res = NULL;
   int rc;
-  HFC_CHECK_GOTO(rc, hfc_file_read_all(path, MAX_CSV, &buf, &n), out);
   const char *p = (const char *)buf, *end = p + n;
   long line = 0;
   while (p < end) {
@@ -139,6 +138,16 @@ int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t 
   rc = HFC_OK;
 out:
   free(res);
+  return rc;
+}
+
+int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t *n_out) {
+  *out = NULL;
+  *n_out = 0;
+  uint8_t *buf = NULL;
+  size_t n = 0;
+  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, MAX_CSV, &buf, &n));
+  int rc = hfc_calib_residuals_parse(buf, n, path, out, n_out);
   free(buf);
   return rc;
 }

@@ -33,6 +33,9 @@ typedef struct hfc_calib_residual {
 /* Reads residuals.csv strictly (header, 7 fields a line, finite numbers); errors name the file
  * and the line. *out: caller frees with free(); *n may be 0. */
 int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t *n);
+/* The same for n bytes held in memory (no NUL needed); label names them in messages. */
+int hfc_calib_residuals_parse(const void *buf, size_t n, const char *label,
+                              hfc_calib_residual **out, size_t *n_out);
 
 /* Writes n residuals atomically (the format above, %.6f, C locale). Camera names must be
  * non-empty and free of ',' and line breaks; values finite. */
