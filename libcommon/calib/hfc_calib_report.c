@@ -110,6 +110,10 @@ int hfc_calib_residuals_parse(const void *buf, size_t n, const char *path,
       if (fl[0] == 0 || fl[0] >= HFC_CALIB_NAME_MAX)
         HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: camera name empty or longer than %d bytes",
                       path, line, HFC_CALIB_NAME_MAX - 1);
+      /* a NUL would silently shorten the name (to "" at worst); '\r' is refused by the writer */
+      if (memchr(f[0], '\0', fl[0]) || memchr(f[0], '\r', fl[0]))
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: camera name contains a NUL or CR byte", path,
+                      line);
       memcpy(r->camera, f[0], fl[0]);
       int64_t fr, id;
       double d[4];
