@@ -75,6 +75,19 @@ static void test_residuals_bad(void **state) {
   HFC_ASSERT_FAILS_WITH(hfc_calib_residuals_read(p, &out, &n), "bad.csv:2: field 5");
   HFC_ASSERT_FAILS_WITH(hfc_calib_residuals_read(hfc_test_path("none.csv"), &out, &n),
                         "none.csv");
+  /* from memory: a NUL in the name (found by fuzz_calib_residuals) would have read as "" */
+  const char t5[] = "camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\n\0cam,1,2,3,4,5,6\n";
+  HFC_ASSERT_FAILS_WITH(hfc_calib_residuals_parse(t5, sizeof t5 - 1, "mem.csv", &out, &n),
+                        "mem.csv:2: camera name contains a NUL");
+  const char t6[] = "camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\nc\ram,1,2,3,4,5,6\n";
+  HFC_ASSERT_FAILS_WITH(hfc_calib_residuals_parse(t6, sizeof t6 - 1, "mem.csv", &out, &n),
+                        "mem.csv:2: camera name contains a NUL or CR");
+  const char t7[] = "camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\ncam7,1,2,3.5,4,5,6\n";
+  HFC_ASSERT_OK(hfc_calib_residuals_parse(t7, sizeof t7 - 1, "mem.csv", &out, &n));
+  assert_int_equal(n, 1);
+  assert_string_equal(out[0].camera, "cam7");
+  HFC_ASSERT_NEAR(out[0].u_obs, 3.5, 1e-12);
+  free(out);
   hfc_calib_residual r = make_res("a,b", 0, 0, 0, 0);
   HFC_ASSERT_FAILS_WITH(hfc_calib_residuals_write(p, &r, 1), "a,b");
 }
