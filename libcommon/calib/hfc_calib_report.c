@@ -58,14 +58,13 @@ out:
   return rc;
 }
 
-int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t *n_out) {
+int hfc_calib_residuals_parse(const void *buf, size_t n, const char *path,
+                              hfc_calib_residual **out, size_t *n_out) {
   *out = NULL;
   *n_out = 0;
-  uint8_t *buf = NULL;
-  size_t n = 0, cap = 0, count = 0;
+  size_t cap = 0, count = 0;
   hfc_calib_residual *res = NULL;
   int rc;
-  HFC_CHECK_GOTO(rc, hfc_file_read_all(path, MAX_CSV, &buf, &n), out);
   const char *p = (const char *)buf, *end = p + n;
   long line = 0;
   while (p < end) {
@@ -111,6 +110,10 @@ int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t 
       if (fl[0] == 0 || fl[0] >= HFC_CALIB_NAME_MAX)
         HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: camera name empty or longer than %d bytes",
                       path, line, HFC_CALIB_NAME_MAX - 1);
+      /* a NUL would silently shorten the name (to "" at worst); '\r' is refused by the writer */
+      if (memchr(f[0], '\0', fl[0]) || memchr(f[0], '\r', fl[0]))
+        HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s:%ld: camera name contains a NUL or CR byte", path,
+                      line);
       memcpy(r->camera, f[0], fl[0]);
       int64_t fr, id;
       double d[4];
@@ -139,6 +142,16 @@ int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t 
   rc = HFC_OK;
 out:
   free(res);
+  return rc;
+}
+
+int hfc_calib_residuals_read(const char *path, hfc_calib_residual **out, size_t *n_out) {
+  *out = NULL;
+  *n_out = 0;
+  uint8_t *buf = NULL;
+  size_t n = 0;
+  HFC_FORWARD_IF_ERROR(hfc_file_read_all(path, MAX_CSV, &buf, &n));
+  int rc = hfc_calib_residuals_parse(buf, n, path, out, n_out);
   free(buf);
   return rc;
 }
