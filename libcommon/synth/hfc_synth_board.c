@@ -7,7 +7,8 @@
  * homography, computed as a ray-plane intersection, which also tells the front from the back
  * and what is behind the camera), the texture is evaluated there (the chessboard
  * analytically, the ChArUco board as a high-resolution texture from OpenCV, nearest texel),
- * and the samples are averaged. */
+ * and the samples are averaged. The boards stand near the ring centre so that 2-4 cameras see
+ * each frame's printed side (which links cameras for the extrinsics). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -64,41 +65,112 @@ static void matmul3(const double A[9], const double B[9], double C[9]) {
       C[3 * r + c] = A[3 * r] * B[c] + A[3 * r + 1] * B[3 + c] + A[3 * r + 2] * B[6 + c];
 }
 
-/* Board poses: frame b faces camera b % n_cameras, at 40-65% of the ring radius from it,
- * shifted sideways within the view and tilted up to 35 degrees. */
-static void make_poses(const hfc_synth_opts *o, const hfc_synth_camera *cams,
-                       const board_spec *spec, int kind, board_pose *poses) {
+static void cam_centre(const hfc_synth_camera *c, double C[3]) {
+  for (int i = 0; i < 3; i++)
+    C[i] = -(c->R[i] * c->t[0] + c->R[3 + i] * c->t[1] + c->R[6 + i] * c->t[2]);
+}
+
+/* Cameras that would detect the board well: printed side within 60 degrees of the camera's
+ * direction (OpenCV's chessboard search slows down and loses boards at grazing views) and every
+ * inner corner at least 8 px inside the image. */
+static int good_views(const hfc_synth_opts *o, const hfc_synth_camera *cams,
+                      const board_spec *s, const board_pose *P, int *has_facing) {
+  double bw = s->squares_x * s->square, bh = s->squares_y * s->square;
+  double nw[3] = {P->R[2], P->R[5], P->R[8]}, mid[3];
+  for (int i = 0; i < 3; i++) mid[i] = P->R[3 * i] * 0.5 * bw + P->R[3 * i + 1] * 0.5 * bh + P->t[i];
+  int n = 0;
+  *has_facing = 0;
+  for (int k = 0; k < o->n_cameras; k++) {
+    const hfc_synth_camera *c = &cams[k];
+    double C[3], v[3];
+    cam_centre(c, C);
+    for (int i = 0; i < 3; i++) v[i] = C[i] - mid[i];
+    double len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (-(v[0] * nw[0] + v[1] * nw[1] + v[2] * nw[2]) < 0.5 * len) continue;
+    int ok = 1;
+    for (int j = 1; ok && j < s->squares_y; j++)
+      for (int i = 1; ok && i < s->squares_x; i++) {
+        double Xw[3], uv[2];
+        for (int r = 0; r < 3; r++)
+          Xw[r] = P->R[3 * r] * i * s->square + P->R[3 * r + 1] * j * s->square + P->t[r];
+        if (hfc_synth_camera_project(c, Xw, uv) || uv[0] < 8 || uv[1] < 8 ||
+            uv[0] > c->width - 8 || uv[1] > c->height - 8)
+          ok = 0;
+      }
+    if (ok) n++;
+    if (ok && k == P->facing_camera) *has_facing = 1;
+  }
+  return n;
+}
+
+/* One candidate pose of frame b: printed side towards camera k, turned about the vertical by up
+ * to half the camera spacing (towards the bisector of two neighbours), pitched and rolled, its
+ * centre 70-100% of the way from camera k to the ring's target and shifted within the view, so
+ * that the neighbours of camera k see it too. */
+static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams,
+                           const board_spec *spec, const double target[3], int k, hfc__rng *r,
+                           board_pose *P) {
   double bw = spec->squares_x * spec->square, bh = spec->squares_y * spec->square;
+  const hfc_synth_camera *c = &cams[k];
+  double C[3], u[3];
+  cam_centre(c, C);
+  for (int i = 0; i < 3; i++) u[i] = target[i] - C[i];
+  double dist = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (int i = 0; i < 3; i++) u[i] /= dist;
+  double d = hfc__rng_range(r, 0.70, 1.00) * dist;
+  double half_w = 0.5 * c->width / c->fx * d, half_h = 0.5 * c->height / c->fy * d;
+  double sx = hfc__rng_range(r, -0.5, 0.5) * fmax(0.0, half_w - 0.6 * bw);
+  double sy = hfc__rng_range(r, -0.5, 0.5) * fmax(0.0, half_h - 0.6 * bh);
+  double mid[3];
+  for (int i = 0; i < 3; i++) mid[i] = C[i] + d * u[i] + sx * c->R[i] + sy * c->R[3 + i];
+  /* Direction the printed side faces: towards camera k (horizontal), then yaw and pitch. */
+  double yaw = hfc__rng_range(r, -1.0, 1.0) * M_PI / fmax(2.0, (double)o->n_cameras);
+  double pitch = hfc__rng_range(r, -0.35, 0.35), roll = hfc__rng_range(r, -0.30, 0.30);
+  double h = sqrt(u[0] * u[0] + u[2] * u[2]);
+  double az = atan2(-u[0] / h, -u[2] / h) + yaw;
+  double nf[3] = {cos(pitch) * sin(az), sin(pitch), cos(pitch) * cos(az)};
+  /* Board axes: z into the board (away from the viewers), y down as far as z allows, x = y x z;
+   * then rolled about z. */
+  double zb[3] = {-nf[0], -nf[1], -nf[2]}, down[3] = {0, -1, 0}, yb[3], xb[3];
+  double dz = down[0] * zb[0] + down[1] * zb[1] + down[2] * zb[2];
+  for (int i = 0; i < 3; i++) yb[i] = down[i] - dz * zb[i];
+  double ny = sqrt(yb[0] * yb[0] + yb[1] * yb[1] + yb[2] * yb[2]);
+  for (int i = 0; i < 3; i++) yb[i] /= ny;
+  xb[0] = yb[1] * zb[2] - yb[2] * zb[1];
+  xb[1] = yb[2] * zb[0] - yb[0] * zb[2];
+  xb[2] = yb[0] * zb[1] - yb[1] * zb[0];
+  double cr = cos(roll), sr = sin(roll);
+  for (int i = 0; i < 3; i++) {
+    P->R[3 * i] = cr * xb[i] + sr * yb[i];
+    P->R[3 * i + 1] = -sr * xb[i] + cr * yb[i];
+    P->R[3 * i + 2] = zb[i];
+  }
+  for (int i = 0; i < 3; i++)
+    P->t[i] = mid[i] - (P->R[3 * i] * 0.5 * bw + P->R[3 * i + 1] * 0.5 * bh);
+  P->facing_camera = k;
+}
+
+/* Board poses: frame b faces camera b % n_cameras near the ring centre (candidate_pose); of up
+ * to 48 candidates drawn from the frame's own random stream, the first that camera k and at
+ * least one other camera see well (good_views) is taken, else the one seen well by the most
+ * cameras. Every choice depends only on the options. */
+static void make_poses(const hfc_synth_opts *o, const hfc_synth_camera *cams,
+                       const board_spec *spec, int kind, const double target[3],
+                       board_pose *poses) {
+  int want = o->n_cameras >= 2 ? 2 : 1;
   for (int b = 0; b < o->n_board_frames; b++) {
     hfc__rng r;
     hfc__rng_init(&r, o->seed, HFC__TAG_BOARD, (uint64_t)kind, (uint64_t)b);
-    int k = b % o->n_cameras;
-    const hfc_synth_camera *c = &cams[k];
-    double dist = hfc__rng_range(&r, 0.40, 0.65) * o->radius;
-    double half_w = 0.5 * c->width / c->fx * dist, half_h = 0.5 * c->height / c->fy * dist;
-    double spare_x = fmax(0.0, half_w - 0.6 * bw), spare_y = fmax(0.0, half_h - 0.6 * bh);
-    double Xc[3] = {hfc__rng_range(&r, -0.6, 0.6) * spare_x,
-                    hfc__rng_range(&r, -0.6, 0.6) * spare_y, dist};
-    double tilt[3] = {hfc__rng_range(&r, -0.6, 0.6), hfc__rng_range(&r, -0.6, 0.6),
-                      hfc__rng_range(&r, -0.25, 0.25)};
-    double Rt[9], Rcb[9], Rcw_T[9];
-    hfc_rot_rodrigues_to_matrix(tilt, Rt);
-    /* Board axes start aligned with the camera's (x right, y down, z away from it). */
-    memcpy(Rcb, Rt, sizeof Rcb);
-    for (int i = 0; i < 3; i++)
-      for (int j = 0; j < 3; j++) Rcw_T[3 * i + j] = c->R[3 * j + i];
-    matmul3(Rcw_T, Rcb, poses[b].R);
-    /* Board centre (bw/2, bh/2, 0) sits at Xc: t_cam = Xc - Rcb * centre. */
-    double ctr[3] = {0.5 * bw, 0.5 * bh, 0}, tc[3];
-    for (int i = 0; i < 3; i++)
-      tc[i] = Xc[i] - (Rcb[3 * i] * ctr[0] + Rcb[3 * i + 1] * ctr[1] + Rcb[3 * i + 2] * ctr[2]);
-    /* World: X_w = R_c^T (X_c - t_c). */
-    for (int i = 0; i < 3; i++) {
-      double v = 0;
-      for (int j = 0; j < 3; j++) v += c->R[3 * j + i] * (tc[j] - c->t[j]);
-      poses[b].t[i] = v;
+    int k = b % o->n_cameras, best = -1;
+    for (int tries = 0; tries < 48; tries++) {
+      board_pose P;
+      int facing, n;
+      candidate_pose(o, cams, spec, target, k, &r, &P);
+      n = good_views(o, cams, spec, &P, &facing);
+      if (!facing) n = 0;
+      if (n > best) best = n, poses[b] = P;
+      if (n >= want) break;
     }
-    poses[b].facing_camera = k;
   }
 }
 
@@ -187,8 +259,7 @@ static cJSON *visible_cameras(const board_job *J, const board_pose *P) {
     const hfc_synth_camera *c = &J->cams[k];
     int ok = 1;
     double nw[3] = {P->R[2], P->R[5], P->R[8]}, C[3];
-    for (int i = 0; i < 3; i++)
-      C[i] = -(c->R[i] * c->t[0] + c->R[3 + i] * c->t[1] + c->R[6 + i] * c->t[2]);
+    cam_centre(c, C);
     double v[3] = {P->t[0] - C[0], P->t[1] - C[1], P->t[2] - C[2]};
     if (v[0] * nw[0] + v[1] * nw[1] + v[2] * nw[2] <= 0) ok = 0;
     for (int j = 1; ok && j < s->squares_y; j++)
@@ -253,7 +324,6 @@ out:
 
 int hfc__boards_render(const hfc_synth_opts *o, const hfc_synth_camera *cams,
                        const hfc__backdrop *backdrops, const double target[3]) {
-  (void)target;
   if (o->n_board_frames <= 0) return HFC_OK;
   int rc = HFC_OK;
   board_pose *poses = NULL;
@@ -273,7 +343,7 @@ int hfc__boards_render(const hfc_synth_opts *o, const hfc_synth_camera *cams,
     int n = snprintf(J.dir, sizeof J.dir, "%s/boards/%s", o->out_dir, SPECS[kind].name);
     if (n < 0 || (size_t)n >= sizeof J.dir)
       HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: path too long", o->out_dir);
-    make_poses(o, cams, &SPECS[kind], kind, poses);
+    make_poses(o, cams, &SPECS[kind], kind, target, poses);
     HFC_CHECK_GOTO(rc, hfc__write_calib(J.dir, cams, o->n_cameras, o->n_board_frames), out);
     HFC_CHECK_GOTO(rc, hfc__parallel_items(o->n_board_frames * o->n_cameras, render_item, &J), out);
     HFC_CHECK_GOTO(rc, write_board_json(&J, kind), out);
