@@ -117,7 +117,10 @@ static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams
   for (int i = 0; i < 3; i++) u[i] = target[i] - C[i];
   double dist = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
   for (int i = 0; i < 3; i++) u[i] /= dist;
-  double d = hfc__rng_range(r, 0.70, 1.00) * dist;
+  /* In small images the board comes closer: at least 18 px per square in camera k, below
+   * which OpenCV's detection loses it. */
+  double d = fmin(hfc__rng_range(r, 0.70, 1.00) * dist,
+                  hfc__rng_range(r, 0.75, 1.00) * c->fx * spec->square / 18.0);
   double half_w = 0.5 * c->width / c->fx * d, half_h = 0.5 * c->height / c->fy * d;
   double sx = hfc__rng_range(r, -0.5, 0.5) * fmax(0.0, half_w - 0.6 * bw);
   double sy = hfc__rng_range(r, -0.5, 0.5) * fmax(0.0, half_h - 0.6 * bh);
