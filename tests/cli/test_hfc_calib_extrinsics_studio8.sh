@@ -95,7 +95,8 @@ rms_of() { sed -n 's/^RMS \([0-9.]*\) px.*/\1/p' "$1"; }
 # Criterion 2 on hfc-synth's own sequence ($S: 8 cameras 512x512, 16 chessboard frames near the
 # ring centre, 2-4 cameras each), intrinsics refined from the 1% perturbed start, world = board
 # frame 1. Errors after a rigid alignment to the GT rig (tests/cli/extr_rig_check.py). Measured:
-# rotation 0.018 deg, centre 3.75 mm, focal 0.19%, RMS 0.066 px (41 views): the centre misses
+# rotation 0.024 deg, centre 3.61 mm (4.38 mm in the board frame), focal 0.18%,
+# RMS 0.078 px (43 views): the centre misses
 # criterion 2's 1 mm with 16 frames, so the measured level is asserted (6 mm, focal 0.25%).
 python3 - "$S/calib" "$T/intr8" <<'PY' || fail "making intrinsics"
 import os, sys
