@@ -68,6 +68,10 @@ static const hfc_opt OPTS[] = {
      "cpu: camera-depth agreement for fusion (default 0.006)", NULL, 1e-6, 1},
     {"min-views", 0, HFC_OPT_INT, &cmd.o.min_views, "N",
      "cpu: cameras (reference included) that must agree on a point (default 2)", NULL, 1, 100},
+    {"solo-ncc", 0, HFC_OPT_DOUBLE, &cmd.o.solo_ncc, "S",
+     "cpu: keep an unconfirmed depth whose NCC is at least S and whose depth-map neighbourhood "
+     "is smooth (default 0.4; 2: never)",
+     NULL, -1, 2},
     {"work", 0, HFC_OPT_STRING, &cmd.work, "DIR",
      "colmap: working folder, kept for inspection (default OUT.ply.colmap)", NULL, 0, 0},
     {"ascii", 0, HFC_OPT_FLAG, &cmd.ascii, NULL, "write an ascii PLY (default binary)", NULL, 0,

@@ -556,11 +556,13 @@ int hfc_colmap_triangulate(const hfc_colmap_model *in, const hfc_triangulate_opt
   fmt_int(mis, sizeof mis, o->max_image_size > 0 ? o->max_image_size : 3200);
   {
     /* The database's own cameras are never used: the model's cameras win in
-     * point_triangulator, so the ImageReader settings only keep the database small. */
+     * point_triangulator, so the ImageReader settings only keep the database small. One
+     * extraction thread: COLMAP's database writer numbers images in the order their features
+     * finish, and the known-pose model needs them numbered in list order. */
     const char *a[] = {"feature_extractor", "--database_path", db, "--image_path", o->image_dir,
                        "--image_list_path", list, "--ImageReader.single_camera_per_folder", "1",
                        "--SiftExtraction.use_gpu", "0", "--SiftExtraction.max_image_size", mis,
-                       "--SiftExtraction.num_threads", thr, NULL};
+                       "--SiftExtraction.num_threads", "1", NULL};
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
   {

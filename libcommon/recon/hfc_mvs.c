@@ -39,6 +39,7 @@ void hfc_mvs_opts_default(hfc_mvs_opts *o) {
   o->min_views = 2;
   o->hull_views = 0;
   o->propagate = 2;
+  o->solo_ncc = 0.4;
 }
 
 int hfc_mvs_opts_check(const hfc_mvs_opts *o) {
@@ -68,6 +69,8 @@ int hfc_mvs_opts_check(const hfc_mvs_opts *o) {
                       "--hull-views: %d is not in [0, 1000]", o->hull_views);
   HFC_RETURN_ERROR_IF(o->propagate < 0 || o->propagate > 20, HFC_EINVAL,
                       "--propagate: %d is not in [0, 20]", o->propagate);
+  HFC_RETURN_ERROR_IF(!(o->solo_ncc >= -1 && o->solo_ncc <= 2), HFC_EINVAL,
+                      "--solo-ncc: %g is not in [-1, 2]", o->solo_ncc);
   return 0;
 }
 
@@ -1020,6 +1023,24 @@ static int agrees(const level *l, const double X[3], double tol, size_t *pix) {
   return found;
 }
 
+/* Whether an unconfirmed depth is trusted on its own: strong photometric support and a smooth
+ * depth-map neighbourhood (an isolated wrong match has neither). In the concave regions between
+ * the legs only one 45-degree partner sees the surface, and that partner's own depth map (matched
+ * against its other neighbour, which does not see it) cannot confirm the point. */
+static int solo_ok(const level *L, int x, int y, const hfc_mvs_opts *o) {
+  size_t i = (size_t)y * L->w + x;
+  if (L->score[i] < o->solo_ncc) return 0;
+  int near = 0;
+  for (int dy = -1; dy <= 1; dy++)
+    for (int dx = -1; dx <= 1; dx++) {
+      int xx = x + dx, yy = y + dy;
+      if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= L->w || yy >= L->h) continue;
+      float d = L->depth[(size_t)yy * L->w + xx];
+      near += d > 0 && fabs(d - L->depth[i]) <= o->fuse_tol;
+    }
+  return near >= 2;
+}
+
 /* Fusion: per reference pixel, the cameras whose depth agrees; points kept with at least
  * min_views agreeing cameras (the reference included), averaged over them. */
 static int fuse(const frame_ctx *f, cam_data *cd, const hfc_mvs_opts *o, hfc_mesh **out) {
@@ -1053,7 +1074,7 @@ static int fuse(const frame_ctx *f, cam_data *cd, const hfc_mvs_opts *o, hfc_mes
           if (c == r || !cd[c].full.depth) continue;
           agree += agrees(&cd[c].full, X, o->fuse_tol, &pix);
         }
-        kp[i] = agree >= o->min_views;
+        kp[i] = agree >= o->min_views || (agree == 1 && solo_ok(L, x, y, o));
       }
     size_t n = 0;
     for (size_t i = 0; i < (size_t)L->w * L->h; i++) n += kp[i];

@@ -47,6 +47,9 @@ typedef struct hfc_mvs_opts {
   int propagate;      /* PatchMatch-style propagation passes at full resolution (2) */
   int hull_views;     /* a hull cell must project into at least this many images (inside the
                          mask of each); 0: half of the cameras that see the actor, at least 2 */
+  double solo_ncc;    /* a depth that no other camera confirms is still kept when its NCC is at
+                         least this and at least 2 of its 8 neighbours lie within fuse_tol of it
+                         in depth (0.4; above 1: never, strict min_views) */
 } hfc_mvs_opts;
 
 void hfc_mvs_opts_default(hfc_mvs_opts *o);

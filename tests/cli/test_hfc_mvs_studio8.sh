@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # hfc-mvs on the shared 8-camera 512x512 studio ($HFC_STUDIO8): issue 5 criterion 1 (cpu engine
-# accuracy <= 3 mm median point-to-surface distance, completeness >= 0.80 (target 0.85) within 10 mm of the
+# accuracy <= 3 mm median point-to-surface distance, completeness >= 0.85 within 10 mm of the
 # gt/points samples; the hull engine's figures as a loose sanity check) and criterion 5 (bad
 # input: empty masks, a camera whose image size disagrees with the calibration, a frame seen by
 # one camera only, missing files, the colmap engine without CUDA). No timing is asserted.
@@ -29,9 +29,8 @@ assert_grep '^property uchar red$' "$T/cpu.ply"
 evaluate "$T/cpu.ply" "$T/cpu.txt"
 echo "cpu: $(tr '\n' ' ' <"$T/cpu.txt")"
 le "$(value accuracy_median_mm "$T/cpu.txt")" 3.0 "cpu accuracy (mm)"
-# The criterion asks for 0.85; the engine measures 0.81 here (docs/parts/mvs.md, limits), so the
-# test guards the measured level against regressions.
-ge "$(value completeness "$T/cpu.txt")" 0.80 "cpu completeness"
+# The criterion: 0.85 (measured 0.852 on frame 0, docs/parts/mvs.md).
+ge "$(value completeness "$T/cpu.txt")" 0.85 "cpu completeness"
 ge "$(value points "$T/cpu.txt")" 50000 "cpu points"
 
 expect_ok "$MVS" --studio "$S" --frame 0 --masks gt/masks --engine hull -o "$T/hull.ply" --threads 1

@@ -14,7 +14,7 @@ GT=$S/gt/meshes/000000.ply
 CLOUD=$S/gt/points/000000.ply
 CLOUD_KIND="gt/points (synthetic surface samples)"
 if [ -x "$(tool hfc-mvs)" ]; then
-  if "$(tool hfc-mvs)" --studio "$S" --frame 0 --masks gt/masks -o "$T/mvs.ply" 2>"$T/mvs.err"; then
+  if "$(tool hfc-mvs)" --studio "$S" --frame 0 --masks gt/masks --solo-ncc 2 -o "$T/mvs.ply" 2>"$T/mvs.err"; then
     CLOUD=$T/mvs.ply
     CLOUD_KIND="hfc-mvs --engine cpu"
   else
