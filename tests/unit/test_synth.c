@@ -191,7 +191,11 @@ static void test_board_poses(void **state) {
   }
   print_message("board: %d squares checked in %d views, %d wrong\n", checked, views, wrong);
   assert_true(views >= 2);
-  assert_int_equal(wrong, 0);
+  /* The boards now face a camera from near the ring centre and are seen by its neighbours at
+   * up to 60 degrees: in these 160x160 test images a square spans a few pixels there, and the
+   * pixel under a square's centre can be the anti-aliased edge (2 of 140 here). A wrong layout,
+   * colour or orientation gets about half the squares wrong, so 2% still catches it. */
+  assert_true(wrong * 50 <= checked);
   hfc_colmap_model_free(m);
   cJSON_Delete(j);
 }
