@@ -501,7 +501,14 @@ static uint8_t to_color(double v, ptype t) {
   return (uint8_t)lrint(v);
 }
 
-static int float_ok(double v) { return isfinite(v) && fabs(v) <= FLT_MAX; }
+/* Ascii writers (ours included, %.9g) print FLT_MAX as 3.40282347e+38, a double just above
+ * FLT_MAX; anything below the midpoint to 2^128 rounds to a finite float, so it is accepted and
+ * clamped instead of rejected. */
+#define PLY_FLOAT_LIMIT 0x1.ffffffp127
+static int float_ok(double v) { return isfinite(v) && fabs(v) < PLY_FLOAT_LIMIT; }
+static float to_float(double v) {
+  return fabs(v) > FLT_MAX ? (float)copysign(FLT_MAX, v) : (float)v;
+}
 
 static int read_vertices(ply_parser *P, const elem *el) {
   hfc_mesh *m = P->m;
@@ -560,19 +567,19 @@ static int read_vertices(ply_parser *P, const elem *el) {
       if (!float_ok(val[R_X + k]))
         return fail(P, HFC_ERANGE, P->ascii, "vertex %zu has a %s coordinate", i,
                     isfinite(val[R_X + k]) ? "beyond-float-range" : "non-finite");
-      p[k] = (float)val[R_X + k];
+      p[k] = to_float(val[R_X + k]);
     }
     if (m->normals)
       for (int k = 0; k < 3; k++) {
         if (!float_ok(val[R_NX + k]))
           return fail(P, HFC_ERANGE, P->ascii, "vertex %zu has a non-finite normal", i);
-        m->normals[3 * i + k] = (float)val[R_NX + k];
+        m->normals[3 * i + k] = to_float(val[R_NX + k]);
       }
     if (m->uvs)
       for (int k = 0; k < 2; k++) {
         if (!float_ok(val[R_U + k]))
           return fail(P, HFC_ERANGE, P->ascii, "vertex %zu has a non-finite texture coordinate", i);
-        m->uvs[2 * i + k] = (float)val[R_U + k];
+        m->uvs[2 * i + k] = to_float(val[R_U + k]);
       }
     if (m->colors) {
       uint8_t *c = m->colors + 4 * i;
@@ -662,7 +669,7 @@ static int read_faces(ply_parser *P, const elem *el) {
           HFC_FORWARD_IF_ERROR(get_value(P, pr->type, el, pr->name, f, &v));
           if (!float_ok(v))
             return fail(P, HFC_ERANGE, P->ascii, "face %zu has a non-finite texture coordinate", f);
-          P->tc[P->n_tc++] = (float)v;
+          P->tc[P->n_tc++] = to_float(v);
         }
       }
     }

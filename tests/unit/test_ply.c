@@ -3,6 +3,7 @@
  * must each fail with a precise message. */
 #include "hfc_test.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -364,6 +365,32 @@ static void expect_fail(const void *buf, size_t n, const char *needle) {
   assert_null(m);
 }
 
+/* Regression (fuzz_ply): FLT_MAX written as ascii with 9 digits is 3.40282347e+38, just above
+ * FLT_MAX as a double; it must read back as FLT_MAX, while 1e39 stays rejected. */
+static void test_float_max_round_trip(void **state) {
+  (void)state;
+  hfc_mesh *m = NULL;
+  assert_int_equal(parse_str(PLY_XYZ "0 0 -3.40282347e+38\n1 0 3.40282347e+38\n0 1 0\n3 0 1 2\n", &m),
+                   0);
+  assert_float_equal(m->positions[2], -FLT_MAX, 0.0);
+  assert_float_equal(m->positions[5], FLT_MAX, 0.0);
+  char *buf = NULL;
+  size_t n = 0;
+  FILE *fp = open_memstream(&buf, &n);
+  assert_non_null(fp);
+  assert_int_equal(hfc_ply_write_fp(fp, "mem.ply", m, HFC_PLY_ASCII), 0);
+  fclose(fp);
+  hfc_mesh *r = NULL;
+  assert_int_equal(hfc_ply_parse(buf, n, "mem.ply", &r), 0);
+  assert_float_equal(r->positions[2], -FLT_MAX, 0.0);
+  assert_float_equal(r->positions[5], FLT_MAX, 0.0);
+  hfc_mesh_free(r);
+  hfc_mesh_free(m);
+  free(buf);
+  HFC_ASSERT_FAILS_WITH(parse_str(PLY_XYZ "0 0 0\n1 0 0\n0 1 3.4028236e38\n3 0 1 2\n", &m),
+                        "vertex 2 has a beyond-float-range coordinate");
+}
+
 static void test_hostile_counts(void **state) {
   (void)state;
   /* A lying vertex count in a ~100-byte file fails before any large allocation (an attempt
@@ -527,7 +554,7 @@ int main(void) {
       cmocka_unit_test(test_round_trip),     cmocka_unit_test(test_big_endian),
       cmocka_unit_test(test_ascii_values),   cmocka_unit_test(test_hostile_ascii),
       cmocka_unit_test(test_hostile_counts), cmocka_unit_test(test_meshio),
-      cmocka_unit_test(test_speed),
+      cmocka_unit_test(test_speed),          cmocka_unit_test(test_float_max_round_trip),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
