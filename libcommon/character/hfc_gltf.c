@@ -794,6 +794,11 @@ typedef struct reader {
 /* The largest skin we accept: name checks are quadratic, and real rigs have < 1000 joints. */
 #define MAX_JOINTS 16384
 
+/* cJSON_ArrayForEach also walks an object's members, while jcount() counts only arrays: every
+ * loop here uses this one, so that a loop never visits more items than were counted. */
+#define JSON_ARRAY_FOR_EACH(v, arr) \
+  for ((v) = cJSON_IsArray(arr) ? (arr)->child : NULL; (v) != NULL; (v) = (v)->next)
+
 static int index_array(const cJSON *arr, const cJSON ***out) {
   size_t n = arr && cJSON_IsArray(arr) ? (size_t)cJSON_GetArraySize(arr) : 0;
   *out = hfc_malloc_array(n ? n : 1, sizeof **out);
@@ -801,7 +806,7 @@ static int index_array(const cJSON *arr, const cJSON ***out) {
   size_t i = 0;
   const cJSON *v;
   if (n) {
-    cJSON_ArrayForEach(v, arr) { (*out)[i++] = v; }
+    JSON_ARRAY_FOR_EACH(v, arr) { (*out)[i++] = v; }
   }
   return HFC_OK;
 }
@@ -860,7 +865,7 @@ static int jdoubles(const reader *r, const cJSON *o, const char *key, double *ou
                       r->label, what, what_i, key, n);
   int i = 0;
   const cJSON *v;
-  cJSON_ArrayForEach(v, a) {
+  JSON_ARRAY_FOR_EACH(v, a) {
     HFC_RETURN_ERROR_IF(!cJSON_IsNumber(v) || !isfinite(v->valuedouble), HFC_ERANGE,
                         "%s: %s %zu: %s has a non-finite or non-numeric value", r->label, what,
                         what_i, key);
@@ -952,7 +957,7 @@ static int load_buffers(reader *r) {
   if (!r->buffers) return HFC_ENOMEM;
   size_t i = 0;
   const cJSON *b;
-  cJSON_ArrayForEach(b, bufs) {
+  JSON_ARRAY_FOR_EACH(b, bufs) {
     size_t len;
     HFC_FORWARD_IF_ERROR(jsize(r, b, "byteLength", 0, &len, "buffer", i));
     const cJSON *uri = cJSON_GetObjectItemCaseSensitive(b, "uri");
@@ -1273,10 +1278,10 @@ static int build_graph(const reader *r, scene_graph *g) {
   for (size_t i = 0; i < n; i++) g->parent[i] = -1;
   size_t i = 0;
   const cJSON *o;
-  cJSON_ArrayForEach(o, r->nodes) {
+  JSON_ARRAY_FOR_EACH(o, r->nodes) {
     HFC_CHECK_GOTO(rc, node_local(r, o, i, g->local + 16 * i), out);
     const cJSON *ch = cJSON_GetObjectItemCaseSensitive(o, "children"), *c;
-    cJSON_ArrayForEach(c, ch) {
+    JSON_ARRAY_FOR_EACH(c, ch) {
       double d = cJSON_IsNumber(c) ? c->valuedouble : -1.0;
       if (!(d >= 0 && d < (double)n && d == floor(d)))
         HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: node %zu has a child index out of range (%zu)",
@@ -1484,7 +1489,7 @@ static int read_primitive(const reader *r, const cJSON *prim, size_t pi, prim_da
     HFC_NEW_ZEROED(p->targets, p->n_targets);
     if (!p->targets) return HFC_ENOMEM;
     size_t ti = 0;
-    cJSON_ArrayForEach(t, targets) {
+    JSON_ARRAY_FOR_EACH(t, targets) {
       HFC_FORWARD_IF_ERROR(has = attr_index(r, t, "POSITION", &a, pi));
       if (has) {
         HFC_FORWARD_IF_ERROR(acc_floats(r, a, 3, &p->targets[ti], &n));
@@ -1543,7 +1548,7 @@ static int read_skeleton(const reader *r, const scene_graph *g, const cJSON *ski
   for (size_t i = 0; i < g->n; i++) is_joint[i] = -1;
   size_t s = 0;
   const cJSON *v;
-  cJSON_ArrayForEach(v, joints) {
+  JSON_ARRAY_FOR_EACH(v, joints) {
     double d = cJSON_IsNumber(v) ? v->valuedouble : -1.0;
     if (!(d >= 0 && d < (double)g->n && d == floor(d)))
       HFC_FAIL_GOTO(rc, out, HFC_ERANGE, "%s: skin joint %zu: node index out of range (%zu)",
@@ -1713,7 +1718,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
   /* The writer stores joints in our order with one root, so the skin order must survive. */
   size_t j = 0;
   const cJSON *v;
-  cJSON_ArrayForEach(v, joints) {
+  JSON_ARRAY_FOR_EACH(v, joints) {
     size_t node = (size_t)v->valuedouble;
     const char *nm = node_name(r, node);
     HFC_RETURN_ERROR_IF(!nm || strcmp(nm, sk->names[j]), HFC_EFORMAT,
@@ -1739,14 +1744,14 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     if (!sk->dofs) return HFC_ENOMEM;
   }
   j = 0;
-  cJSON_ArrayForEach(v, offs) {
+  JSON_ARRAY_FOR_EACH(v, offs) {
     double d = cJSON_IsNumber(v) ? v->valuedouble : -1;
     HFC_RETURN_ERROR_IF(!(d >= 0 && d <= (double)nd && d == floor(d)), HFC_EFORMAT,
                         "%s: hifecap extras: bad dofOffsets entry %zu", r->label, j);
     sk->dof_offsets[j++] = (uint32_t)d;
   }
   size_t d = 0;
-  cJSON_ArrayForEach(v, dofs) {
+  JSON_ARRAY_FOR_EACH(v, dofs) {
     double x[5];
     int ok = jcount(v) == 5;
     for (int k = 0; ok && k < 5; k++) ok = jnumber_val(cJSON_GetArrayItem(v, k), &x[k]) == 0;
@@ -1808,7 +1813,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     HFC_NEW_ZEROED(m->group_names, ng);
     if (!m->group_names) return HFC_ENOMEM;
     m->n_groups = ng;
-    cJSON_ArrayForEach(v, groups) {
+    JSON_ARRAY_FOR_EACH(v, groups) {
       HFC_RETURN_ERROR_IF(!cJSON_IsString(v), HFC_EFORMAT, "%s: hifecap extras: bad group name",
                           r->label);
       m->group_names[gi] = hfc_strdup(v->valuestring);
@@ -1851,7 +1856,7 @@ static int read_hifecap_extras(const reader *r, const cJSON *skin, hfc_character
     if (!c->landmark_names || !c->landmark_joints || !c->landmark_offsets) return HFC_ENOMEM;
     c->n_landmarks = nl;
     size_t l = 0;
-    cJSON_ArrayForEach(v, ls) {
+    JSON_ARRAY_FOR_EACH(v, ls) {
       const cJSON *nm = cJSON_GetObjectItemCaseSensitive(v, "name");
       size_t jj;
       HFC_RETURN_ERROR_IF(!cJSON_IsString(nm), HFC_EFORMAT, "%s: landmark %zu has no name",
@@ -1963,7 +1968,7 @@ static int read_character(reader *r, hfc_character *c) {
   size_t pi = 0, nv = 0, ni = 0;
   int has_n = 1, has_uv = 1, has_col = 1, has_rig = 1, n_sets = 8;
   size_t n_targets = SIZE_MAX;
-  cJSON_ArrayForEach(pj, plist) {
+  JSON_ARRAY_FOR_EACH(pj, plist) {
     HFC_CHECK_GOTO(rc, read_primitive(r, pj, pi, &prims[pi]), out);
     prim_data *p = &prims[pi];
     nv += p->nv;
@@ -2236,6 +2241,15 @@ int hfc_gltf_parse(const void *data, size_t n, const char *label, const char *ba
                     "%s: hifecap format version %zu (this build reads 1..%d)", label, hv,
                     HFC_GLTF_FORMAT_VERSION);
     r.ours = 1;
+  }
+  /* A top-level list of the wrong type is named here rather than read as empty. */
+  static const char *const top_arrays[] = {
+      "accessors", "animations", "buffers", "bufferViews", "cameras", "images", "materials",
+      "meshes",    "nodes",      "samplers", "scenes",     "skins",   "textures"};
+  for (size_t k = 0; k < sizeof top_arrays / sizeof *top_arrays; k++) {
+    const cJSON *a = cJSON_GetObjectItemCaseSensitive(r.doc, top_arrays[k]);
+    if (a && !cJSON_IsArray(a))
+      HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: \"%s\" is not an array", label, top_arrays[k]);
   }
   r.nodes = cJSON_GetObjectItemCaseSensitive(r.doc, "nodes");
   r.accessors = cJSON_GetObjectItemCaseSensitive(r.doc, "accessors");

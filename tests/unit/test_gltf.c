@@ -557,6 +557,12 @@ static void test_hostile(void **state) {
   const char *v1 = "{\"asset\":{\"version\":\"1.0\"}}";
   HFC_ASSERT_FAILS_WITH(hfc_gltf_parse(v1, strlen(v1), "t.gltf", NULL, &c), "not glTF 2.x");
   HFC_ASSERT_FAILS_WITH(hfc_gltf_parse("{oops", 5, "t.gltf", NULL, &c), "invalid glTF JSON");
+  /* Regression (fuzz_gltf heap overflow): "nodes" an object, not an array. */
+  const char *obj_nodes = "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 0, "
+                          "\"scenes\": [{\"nodes\": [0, 1]}], "
+                          "\"nodes\": {\"bufferView\": 23, \"count\": 12}}";
+  HFC_ASSERT_FAILS_WITH(hfc_gltf_parse(obj_nodes, strlen(obj_nodes), "t.gltf", NULL, &c),
+                        "t.gltf: \"nodes\" is not an array");
   HFC_ASSERT_FAILS_WITH(hfc_gltf_read(hfc_test_path("missing.glb"), &c), "no such file");
   assert_null(c);
   /* Every prefix of a valid file fails cleanly (no crash, one message). */
