@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 
 #include "calib/hfc_board.h"
+#include "calib/hfc_calib_report.h"
 #include "calib/hfc_extrinsics.h"
 #include "calib_cmds.h"
 #include "core/hfc_alloc.h"
@@ -28,8 +29,8 @@ enum { LOSS_HUBER = 0, LOSS_CAUCHY = 1, LOSS_NONE = 2 };
 static struct cmdline {
   int pattern, cols, rows, refine, refine_pp, refine_dist, loss, world_board, floor, min_corners;
   double square, marker, loss_scale, inlier_px;
-  const char *intrinsics, *out;
-} cl = {PAT_CHESSBOARD, 0, 0, 0, 0, 0, LOSS_HUBER, -1, -1, 6, 0, 0, 1.0, 3.0, NULL, NULL};
+  const char *intrinsics, *out, *detections;
+} cl = {PAT_CHESSBOARD, 0, 0, 0, 0, 0, LOSS_HUBER, -1, -1, 6, 0, 0, 1.0, 3.0, NULL, NULL, NULL};
 
 static const hfc_opt OPTS[] = {
     {"pattern", 0, HFC_OPT_CHOICE, &cl.pattern, "KIND", "board kind (default chessboard)",
@@ -64,6 +65,10 @@ static const hfc_opt OPTS[] = {
      "residual counted as an inlier in the inlier RMS (default 3)", NULL, 1e-3, 1e3},
     {"min-corners", 0, HFC_OPT_INT, &cl.min_corners, "N",
      "views with fewer corners are ignored (default 6)", NULL, 4, 1e6},
+    {"detections", 0, HFC_OPT_STRING, &cl.detections, "CSV",
+     "board corners from CSV (residuals.csv columns: camera,frame,corner_id,u_obs,v_obs,...; "
+     "COLMAP pixels) instead of detecting them in BOARD_DIR",
+     NULL, 0, 0},
     {"output", 'o', HFC_OPT_STRING, &cl.out, "DIR", "output folder (required)", NULL, 0, 0},
     {0}};
 
@@ -71,7 +76,8 @@ static const hfc_tool TOOL = {
     "hfc-calib extrinsics",
     "all camera poses from synchronised board views (PnP, pose graph, Ceres bundle adjustment)",
     "hfc-calib extrinsics --pattern chessboard|charuco --cols N --rows M --square METRES "
-    "--intrinsics DIR [options] -o OUT_DIR BOARD_DIR",
+    "--intrinsics DIR [options] -o OUT_DIR BOARD_DIR\n"
+    "       hfc-calib extrinsics ... --detections residuals.csv -o OUT_DIR",
     "BOARD_DIR holds images/camXX/NNNNNN.png: every camera folder under images/ is a camera,\n"
     "and files with the same frame number were taken at the same time. The board is detected\n"
     "in every image (calib/hfc_board.h: the same corner gets the same id in every camera;\n"
@@ -80,11 +86,13 @@ static const hfc_tool TOOL = {
     "or through others, with the rest; one that does not is named and refused.\n"
     "Writes OUT_DIR/cameras.txt, images.txt (one image per camera, NAME = camera), points3D.txt\n"
     "(empty), intri.yml, extri.yml and residuals.csv, each atomically, in metres; nothing when\n"
-    "an input is bad. Prints the RMS and each camera's RMS.",
+    "an input is bad. Prints the RMS and each camera's RMS.\n"
+    "--detections reads the corners (of another detector, or an earlier run's residuals.csv,\n"
+    "edited) instead of images; the image sizes then come from the intrinsics.",
     "hfc-calib extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.07 \\\n"
     "      --intrinsics calib_intr --world-board 0 -o calib boards/chessboard",
     OPTS,
-    1,
+    0,
     1};
 
 /* ---- the board folder ---- */
@@ -198,6 +206,86 @@ static int list_board_dir(const char *dir, input *in) {
   for (size_t i = 0; i < in->n_frames; i++)
     if (m == 0 || in->frames[m - 1] != in->frames[i]) in->frames[m++] = in->frames[i];
   in->n_frames = m;
+  return 0;
+}
+
+/* --detections: cameras, frames and corners from a residuals.csv-style file instead of a board
+ * folder (the same views, so the same problem as detection would have built). */
+static int cmp_res(const void *a, const void *b) {
+  const hfc_calib_residual *x = a, *y = b;
+  int c = strcmp(x->camera, y->camera);
+  if (c) return c;
+  if (x->frame != y->frame) return (x->frame > y->frame) - (x->frame < y->frame);
+  return (x->corner_id > y->corner_id) - (x->corner_id < y->corner_id);
+}
+
+static int list_detections(const char *path, hfc_calib_residual **rows, size_t *n_rows,
+                           input *in) {
+  size_t cap = 0, fcap = 0, n;
+  HFC_FORWARD_IF_ERROR(hfc_calib_residuals_read(path, rows, n_rows));
+  n = *n_rows;
+  HFC_RETURN_ERROR_IF(n == 0, HFC_ENOENT, "%s: no corners", path);
+  qsort(*rows, n, sizeof **rows, cmp_res);
+  for (size_t i = 0; i < n; i++) {
+    const hfc_calib_residual *r = &(*rows)[i];
+    HFC_RETURN_ERROR_IF(r->frame < 0, HFC_ERANGE, "%s: %s: negative frame %ld", path, r->camera,
+                        r->frame);
+    if (i > 0 && cmp_res(r, r - 1) == 0)
+      return hfc_error_set(HFC_EFORMAT, "%s: %s frame %ld: corner %d twice", path, r->camera,
+                           r->frame, r->corner_id);
+    if (i == 0 || strcmp(r->camera, r[-1].camera))
+      HFC_FORWARD_IF_ERROR(push_str(&in->cams, &in->n_cams, &cap, r->camera));
+    if (in->n_frames == fcap) {
+      size_t nc = fcap ? 2 * fcap : 64;
+      long *a = hfc_realloc_array(in->frames, nc, sizeof *a);
+      if (!a) return HFC_ENOMEM;
+      in->frames = a, fcap = nc;
+    }
+    in->frames[in->n_frames++] = r->frame;
+  }
+  qsort(in->frames, in->n_frames, sizeof *in->frames, cmp_long);
+  size_t m = 0;
+  for (size_t i = 0; i < in->n_frames; i++)
+    if (m == 0 || in->frames[m - 1] != in->frames[i]) in->frames[m++] = in->frames[i];
+  in->n_frames = m;
+  return 0;
+}
+
+/* Fills in->det from the sorted rows (one run of rows per camera and frame). */
+static int detections_from_rows(const char *path, const hfc_calib_residual *rows, size_t n,
+                                int n_points, input *in) {
+  size_t nf = in->n_frames;
+  for (size_t i = 0, j; i < n; i = j) {
+    for (j = i + 1;
+         j < n && strcmp(rows[j].camera, rows[i].camera) == 0 && rows[j].frame == rows[i].frame;
+         j++) {
+    }
+    char **cam = bsearch(&(const char *){rows[i].camera}, in->cams, in->n_cams,
+                         sizeof *in->cams, cmp_str);
+    long *fr = bsearch(&rows[i].frame, in->frames, nf, sizeof *in->frames, cmp_long);
+    size_t c = (size_t)(cam - in->cams);
+    hfc_board_detection *d = &in->det[c * nf + (size_t)(fr - in->frames)];
+    HFC_NEW_ARRAY(d->ids, j - i);
+    HFC_NEW_ARRAY(d->uv, 2 * (j - i));
+    if (!d->ids || !d->uv) return HFC_ENOMEM;
+    for (size_t k = i; k < j; k++) {
+      const hfc_calib_residual *r = &rows[k];
+      HFC_RETURN_ERROR_IF(r->corner_id < 0 || r->corner_id >= n_points, HFC_ERANGE,
+                          "%s: %s frame %ld: corner %d is not on the board (0..%d)", path,
+                          r->camera, r->frame, r->corner_id, n_points - 1);
+      HFC_RETURN_ERROR_IF(in->width[c] > 0 &&
+                              (r->u_obs < 0 || r->v_obs < 0 || r->u_obs > in->width[c] ||
+                               r->v_obs > in->height[c]),
+                          HFC_ERANGE, "%s: %s frame %ld: corner %d at (%g, %g) is outside the %dx%d image",
+                          path, r->camera, r->frame, r->corner_id, r->u_obs, r->v_obs,
+                          in->width[c], in->height[c]);
+      d->ids[d->n] = r->corner_id;
+      d->uv[2 * d->n] = r->u_obs;
+      d->uv[2 * d->n + 1] = r->v_obs;
+      d->n++;
+    }
+    d->width = in->width[c], d->height = in->height[c];
+  }
   return 0;
 }
 
@@ -442,10 +530,13 @@ out:
 
 /* ---- main ---- */
 
+/* dir: the board folder, or NULL with --detections (then dir names that file in messages). */
 static int run(const char *dir, int *exit_code) {
   int rc = 0;
   input in;
   memset(&in, 0, sizeof in);
+  hfc_calib_residual *rows = NULL;
+  size_t n_rows = 0;
   hfc_extr_view *views = NULL;
   double *xyz = NULL;
   hfc_extr_result *res = NULL;
@@ -455,7 +546,12 @@ static int run(const char *dir, int *exit_code) {
                               cl.marker > 0 ? cl.marker : 0.75 * cl.square, HFC_ARUCO_DICT_5X5_100)
           : hfc_board_chessboard(cl.cols, cl.rows, cl.square);
   HFC_CHECK_GOTO(rc, hfc_board_check(&board, "--pattern"), out);
-  HFC_CHECK_GOTO(rc, list_board_dir(dir, &in), out);
+  if (cl.detections) {
+    dir = cl.detections;
+    HFC_CHECK_GOTO(rc, list_detections(dir, &rows, &n_rows, &in), out);
+  } else {
+    HFC_CHECK_GOTO(rc, list_board_dir(dir, &in), out);
+  }
   size_t nc = in.n_cams, nf = in.n_frames;
   HFC_NEW_ZEROED(in.K, nc);
   HFC_NEW_ZEROED(in.width, nc);
@@ -476,21 +572,32 @@ static int run(const char *dir, int *exit_code) {
                     cl.world_board >= 0 ? "--world-board" : "--floor", world_frame);
     world_idx = (size_t)(hit - in.frames);
   }
-  for (size_t c = 0; c < nc; c++)
-    for (size_t f = 0; f < nf; f++) {
-      char p[4400];
-      snprintf(p, sizeof p, "%s/images/%s/%06ld.png", dir, in.cams[c], in.frames[f]);
-      if (!hfc_path_exists(p)) continue;
-      if (!(in.paths[c * nf + f] = hfc_strdup(p))) {
-        rc = HFC_ENOMEM;
-        goto out;
+  if (cl.detections) {
+    for (size_t c = 0; c < nc; c++)
+      if (in.width[c] <= 0)
+        HFC_FAIL_GOTO(rc, out, HFC_EINVAL,
+                      "%s: %s: --detections needs the image size in the intrinsics (COLMAP "
+                      "cameras.txt, or W_/H_ in intri.yml)",
+                      cl.intrinsics, in.cams[c]);
+    HFC_CHECK_GOTO(rc,
+                   detections_from_rows(dir, rows, n_rows, hfc_board_n_points(&board), &in), out);
+  } else {
+    for (size_t c = 0; c < nc; c++)
+      for (size_t f = 0; f < nf; f++) {
+        char p[4400];
+        snprintf(p, sizeof p, "%s/images/%s/%06ld.png", dir, in.cams[c], in.frames[f]);
+        if (!hfc_path_exists(p)) continue;
+        if (!(in.paths[c * nf + f] = hfc_strdup(p))) {
+          rc = HFC_ENOMEM;
+          goto out;
+        }
       }
+    detect_ctx dctx = {&in, &board};
+    if (hfc_cli_run_batch(&TOOL, "detecting", (int)(nc * nf), detect_one, &dctx) != 0) {
+      *exit_code = 1; /* already printed */
+      rc = 0;
+      goto out;
     }
-  detect_ctx dctx = {&in, &board};
-  if (hfc_cli_run_batch(&TOOL, "detecting", (int)(nc * nf), detect_one, &dctx) != 0) {
-    *exit_code = 1; /* already printed */
-    rc = 0;
-    goto out;
   }
   size_t n_views = 0;
   HFC_NEW_ARRAY(views, nc * nf + 1);
@@ -509,7 +616,8 @@ static int run(const char *dir, int *exit_code) {
       views[n_views++] = (hfc_extr_view){c, f, (size_t)d->n, d->ids, d->uv};
       any++;
     }
-  if (!any) HFC_FAIL_GOTO(rc, out, HFC_ENOENT, "%s/images: no board found in any image", dir);
+  if (!any && !cl.detections)
+    HFC_FAIL_GOTO(rc, out, HFC_ENOENT, "%s/images: no board found in any image", dir);
   for (size_t c = 0; c < nc; c++)
     hfc_debug("%s: fx %.3f fy %.3f cx %.3f cy %.3f (%dx%d)", in.cams[c], in.K[c].fx, in.K[c].fy,
               in.K[c].cx, in.K[c].cy, in.width[c], in.height[c]);
@@ -560,6 +668,7 @@ static int run(const char *dir, int *exit_code) {
     }
   }
 out:
+  free(rows);
   hfc_extr_result_free(res);
   free(views);
   free(xyz);
@@ -583,8 +692,13 @@ int hfc_calib_cmd_extrinsics(int argc, char **argv) {
                   cl.square);
     return hfc_cli_exit(&TOOL, HFC_EINVAL);
   }
+  if ((argi < argc) == (cl.detections != NULL)) {
+    hfc_error_set(HFC_EINVAL, cl.detections ? "--detections replaces BOARD_DIR: give one of them"
+                                            : "BOARD_DIR (or --detections CSV) is required");
+    return hfc_cli_exit(&TOOL, HFC_EINVAL);
+  }
   int exit_code = 0;
-  rc = run(argv[argi], &exit_code);
+  rc = run(argi < argc ? argv[argi] : NULL, &exit_code);
   if (rc < 0) return hfc_cli_fail(&TOOL);
   return exit_code;
 }

@@ -106,10 +106,14 @@ static int good_views(const hfc_synth_opts *o, const hfc_synth_camera *cams,
 /* One candidate pose of frame b: printed side towards camera k, turned about the vertical by up
  * to half the camera spacing (towards the bisector of two neighbours), pitched and rolled, its
  * centre 70-100% of the way from camera k to the ring's target and shifted within the view, so
- * that the neighbours of camera k see it too. */
+ * that the neighbours of camera k see it too. A close pose (every other round of frames) is
+ * 42-58% of the way, fills most of camera k's image and is tilted by up to 34 degrees: a
+ * distant, nearly frontal board pins a camera's focal length only weakly, and a focal error
+ * moves the camera centre along its axis (0.18% focal became 3.6 mm at 3 m with co-visible
+ * frames alone). */
 static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams,
-                           const board_spec *spec, const double target[3], int k, hfc__rng *r,
-                           board_pose *P) {
+                           const board_spec *spec, const double target[3], int k, int close,
+                           hfc__rng *r, board_pose *P) {
   double bw = spec->squares_x * spec->square, bh = spec->squares_y * spec->square;
   const hfc_synth_camera *c = &cams[k];
   double C[3], u[3];
@@ -119,7 +123,7 @@ static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams
   for (int i = 0; i < 3; i++) u[i] /= dist;
   /* In small images the board comes closer: at least 18 px per square in camera k, below
    * which OpenCV's detection loses it. */
-  double d = fmin(hfc__rng_range(r, 0.70, 1.00) * dist,
+  double d = fmin(close ? hfc__rng_range(r, 0.42, 0.58) * dist : hfc__rng_range(r, 0.70, 1.00) * dist,
                   hfc__rng_range(r, 0.75, 1.00) * c->fx * spec->square / 18.0);
   double half_w = 0.5 * c->width / c->fx * d, half_h = 0.5 * c->height / c->fy * d;
   double sx = hfc__rng_range(r, -0.5, 0.5) * fmax(0.0, half_w - 0.6 * bw);
@@ -127,8 +131,10 @@ static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams
   double mid[3];
   for (int i = 0; i < 3; i++) mid[i] = C[i] + d * u[i] + sx * c->R[i] + sy * c->R[3 + i];
   /* Direction the printed side faces: towards camera k (horizontal), then yaw and pitch. */
-  double yaw = hfc__rng_range(r, -1.0, 1.0) * M_PI / fmax(2.0, (double)o->n_cameras);
-  double pitch = hfc__rng_range(r, -0.35, 0.35), roll = hfc__rng_range(r, -0.30, 0.30);
+  double yaw = close ? hfc__rng_range(r, -0.6, 0.6)
+                     : hfc__rng_range(r, -1.0, 1.0) * M_PI / fmax(2.0, (double)o->n_cameras);
+  double tilt = close ? 0.5 : 0.35;
+  double pitch = hfc__rng_range(r, -tilt, tilt), roll = hfc__rng_range(r, -0.30, 0.30);
   double h = sqrt(u[0] * u[0] + u[2] * u[2]);
   double az = atan2(-u[0] / h, -u[2] / h) + yaw;
   double nf[3] = {cos(pitch) * sin(az), sin(pitch), cos(pitch) * cos(az)};
@@ -153,22 +159,23 @@ static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams
   P->facing_camera = k;
 }
 
-/* Board poses: frame b faces camera b % n_cameras near the ring centre (candidate_pose); of up
- * to 48 candidates drawn from the frame's own random stream, the first that camera k and at
- * least one other camera see well (good_views) is taken, else the one seen well by the most
- * cameras. Every choice depends only on the options. */
+/* Board poses: frame b faces camera k = b % n_cameras (candidate_pose), near the ring centre in
+ * even rounds (b / n_cameras) and close to camera k in odd ones; of up to 48 candidates drawn
+ * from the frame's own random stream, the first that camera k and (in even rounds) at least one
+ * other camera see well (good_views) is taken, else the one seen well by the most cameras.
+ * Every choice depends only on the options. */
 static void make_poses(const hfc_synth_opts *o, const hfc_synth_camera *cams,
                        const board_spec *spec, int kind, const double target[3],
                        board_pose *poses) {
-  int want = o->n_cameras >= 2 ? 2 : 1;
   for (int b = 0; b < o->n_board_frames; b++) {
     hfc__rng r;
     hfc__rng_init(&r, o->seed, HFC__TAG_BOARD, (uint64_t)kind, (uint64_t)b);
-    int k = b % o->n_cameras, best = -1;
+    int k = b % o->n_cameras, best = -1, close = (b / o->n_cameras) % 2 == 1;
+    int want = o->n_cameras >= 2 && !close ? 2 : 1;
     for (int tries = 0; tries < 48; tries++) {
       board_pose P;
       int facing, n;
-      candidate_pose(o, cams, spec, target, k, &r, &P);
+      candidate_pose(o, cams, spec, target, k, close, &r, &P);
       n = good_views(o, cams, spec, &P, &facing);
       if (!facing) n = 0;
       if (n > best) best = n, poses[b] = P;

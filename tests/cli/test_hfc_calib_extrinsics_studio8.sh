@@ -92,12 +92,20 @@ sys.exit(0 if ok else 1)
 PY
 
 rms_of() { sed -n 's/^RMS \([0-9.]*\) px.*/\1/p' "$1"; }
-# Criterion 2 on hfc-synth's own sequence ($S: 8 cameras 512x512, 16 chessboard frames near the
-# ring centre, 2-4 cameras each), intrinsics refined from the 1% perturbed start, world = board
-# frame 1. Errors after a rigid alignment to the GT rig (tests/cli/extr_rig_check.py). Measured:
-# rotation 0.024 deg, centre 3.61 mm (4.38 mm in the board frame), focal 0.18%,
-# RMS 0.078 px (43 views): the centre misses
-# criterion 2's 1 mm with 16 frames, so the measured level is asserted (6 mm, focal 0.25%).
+inlier_rms_of() { sed -n 's/^RMS .* inlier RMS \([0-9.]*\) px.*/\1/p' "$1"; }
+# Criterion 2 on hfc-synth's own sequence ($S: 8 cameras 512x512, 32 chessboard frames: 16 near
+# the ring centre seen by 2-4 cameras, 16 close and tilted, one camera each), world = board
+# frame 1, errors after a rigid alignment to the GT rig (tests/cli/extr_rig_check.py).
+# Measured on the fixture (hfc-synth --preset full --cameras 8 --frames 2):
+# - intrinsics refined from a start 1% off in fx and fy: rotation 0.022 deg, centre 2.53 mm,
+#   focal 0.081%, RMS 0.08 px over 58 views. The centre misses criterion 2's 1 mm: a focal
+#   error moves a camera along its axis (0.08% of 3 m is 2.4 mm), so the measured level is
+#   asserted (3.5 mm); focal, rotation and RMS are asserted at the criterion's limits.
+# - intrinsics fixed at the studio's (the GT): rotation 0.027 deg, centre 1.24 mm (asserted
+#   2 mm; 0.26-0.78 mm on other seeds and sequence lengths: the corner noise, 0.078 px RMS
+#   against the GT projections, unbiased, is the limit).
+# - 5% of the corners moved by 3-30 px (--detections, Huber loss): rotation 0.023 deg, centre
+#   2.53 mm, focal 0.083%: the level of the clean corners.
 python3 - "$S/calib" "$T/intr8" <<'PY' || fail "making intrinsics"
 import os, sys
 src, dst = sys.argv[1], sys.argv[2]
@@ -115,8 +123,8 @@ for i in range(0, len(lines), 2):
         o.write("1 PINHOLE %s %s %.17g %.17g %.17g %.17g\n" % (c[2], c[3], p[0] * 1.01, p[1] * 0.99, p[2], p[3]))
 PY
 CHECK=$(dirname "$0")/extr_rig_check.py
-if expect_ok "$CAL" extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.07 \
-    --intrinsics "$T/intr8" --refine-intrinsics --world-board 1 -o "$T/out" "$S"; then
+B8=(extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.07 --world-board 1)
+if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics -o "$T/out" "$S"; then
   cat "$LAST_STDOUT"
   for f in cameras.txt images.txt points3D.txt intri.yml extri.yml residuals.csv; do
     assert_file "$T/out/$f"
@@ -126,9 +134,63 @@ if expect_ok "$CAL" extrinsics --pattern chessboard --cols 9 --rows 6 --square 0
     fail "8 images named camXX"
   rms=$(rms_of "$LAST_STDOUT")
   assert_near "$rms" 0.15 0.15 "(chessboard RMS below 0.3 px)"
-  if python3 "$CHECK" "$S" "$T/out" 1 1 0.05 6e-3 0.0025; then pass; else fail "criterion 2"; fi
+  if python3 "$CHECK" "$S" "$T/out" 1 1 0.05 3.5e-3 0.002; then pass; else fail "criterion 2 (refined)"; fi
   assert_no_temp "$T/out"
 fi
+if expect_ok "$CAL" "${B8[@]}" --intrinsics "$S/calib" -o "$T/outk" "$S"; then
+  assert_near "$(rms_of "$LAST_STDOUT")" 0.15 0.15 "(RMS below 0.3 px, intrinsics fixed)"
+  if python3 "$CHECK" "$S" "$T/outk" 1 0 0.05 2e-3 0.002; then pass; else fail "criterion 2 (fixed intrinsics)"; fi
+fi
+
+# Criterion 2 with 5% of the corners corrupted: the refined run's corners, every 20th-ish one
+# (seeded) moved 3-30 px, read back with --detections.
+if [ -f "$T/out/residuals.csv" ]; then
+  python3 - "$T/out/residuals.csv" "$T/corrupt.csv" <<'PY' || fail "corrupting the corners"
+import math, random, sys
+random.seed(20261213)
+rows = open(sys.argv[1]).read().splitlines(); out = [rows[0]]; bad = 0
+for l in rows[1:]:
+    f = l.split(",")
+    if random.random() < 0.05:
+        a = random.uniform(0, 2 * math.pi); r = random.uniform(3, 30); bad += 1
+        f[3] = "%.6f" % min(511, max(1, float(f[3]) + r * math.cos(a)))
+        f[4] = "%.6f" % min(511, max(1, float(f[4]) + r * math.sin(a)))
+    out.append(",".join(f))
+open(sys.argv[2], "w").write("\n".join(out) + "\n")
+print("corrupted %d of %d corners" % (bad, len(rows) - 1))
+assert 0.04 < bad / (len(rows) - 1) < 0.06
+PY
+  # The clean corners through --detections give the image run's result.
+  if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics \
+      --detections "$T/out/residuals.csv" -o "$T/outd"; then
+    assert_near "$(rms_of "$LAST_STDOUT")" "$rms" 1e-3 "(same RMS from --detections)"
+    if python3 "$CHECK" "$S" "$T/outd" 1 1 0.05 3.5e-3 0.002; then pass; else fail "criterion 2 (--detections)"; fi
+  fi
+  if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics --loss huber \
+      --detections "$T/corrupt.csv" -o "$T/outc"; then
+    cat "$LAST_STDOUT"
+    assert_near "$(inlier_rms_of "$LAST_STDOUT")" 0.15 0.15 "(inlier RMS below 0.3 px, 5% corrupted)"
+    if python3 "$CHECK" "$S" "$T/outc" 1 1 0.05 3.5e-3 0.002; then pass; else fail "criterion 2 (5% corrupted)"; fi
+  fi
+fi
+# --detections: bad input names the file and the problem.
+expect_fail "^hfc-calib extrinsics: --detections replaces BOARD_DIR" "$CAL" "${B8[@]}" \
+  --intrinsics "$S/calib" --detections "$T/corrupt.csv" -o "$T/err" "$S"
+expect_fail "^hfc-calib extrinsics: $T/nothere.csv: no such file" "$CAL" "${B8[@]}" \
+  --intrinsics "$S/calib" --detections "$T/nothere.csv" -o "$T/err"
+printf 'camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\ncam00,1,3,10,10,0,0\ncam00,1,3,11,10,0,0\n' >"$T/dup.csv"
+expect_fail "^hfc-calib extrinsics: $T/dup.csv: cam00 frame 1: corner 3 twice" "$CAL" "${B8[@]}" \
+  --intrinsics "$S/calib" --detections "$T/dup.csv" -o "$T/err"
+printf 'camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\ncam00,1,54,10,10,0,0\n' >"$T/off.csv"
+expect_fail "^hfc-calib extrinsics: $T/off.csv: cam00 frame 1: corner 54 is not on the board \(0..53\)" \
+  "$CAL" "${B8[@]}" --intrinsics "$S/calib" --detections "$T/off.csv" -o "$T/err"
+printf 'camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\ncam00,1,5,600,10,0,0\n' >"$T/out.csv"
+expect_fail "^hfc-calib extrinsics: $T/out.csv: cam00 frame 1: corner 5 at \(600, 10\) is outside the 512x512 image" \
+  "$CAL" "${B8[@]}" --intrinsics "$S/calib" --detections "$T/out.csv" -o "$T/err"
+printf 'camera,frame,corner_id,u_obs,v_obs,u_proj,v_proj\ncam00,1,5,nan,10,0,0\n' >"$T/nan.csv"
+expect_fail "^hfc-calib extrinsics: $T/nan.csv:2: " \
+  "$CAL" "${B8[@]}" --intrinsics "$S/calib" --detections "$T/nan.csv" -o "$T/err"
+assert_no_file "$T/err"
 
 # Floor convention: world from board frame 3 as if it lay on the floor.
 if expect_ok "$CAL" extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.10 \
