@@ -158,6 +158,25 @@ static int push_str(char ***arr, size_t *n, size_t *cap, const char *s) {
   return 0;
 }
 
+static int push_frame(input *in, size_t *cap, long f) {
+  if (in->n_frames == *cap) {
+    size_t nc = *cap ? 2 * *cap : 64;
+    long *a = hfc_realloc_array(in->frames, nc, sizeof *a);
+    if (!a) return HFC_ENOMEM;
+    in->frames = a, *cap = nc;
+  }
+  in->frames[in->n_frames++] = f;
+  return 0;
+}
+
+static void sort_unique_frames(input *in) {
+  qsort(in->frames, in->n_frames, sizeof *in->frames, cmp_long);
+  size_t m = 0;
+  for (size_t i = 0; i < in->n_frames; i++)
+    if (m == 0 || in->frames[m - 1] != in->frames[i]) in->frames[m++] = in->frames[i];
+  in->n_frames = m;
+}
+
 static int list_board_dir(const char *dir, input *in) {
   char images[4200], camdir[4400];
   snprintf(images, sizeof images, "%s/images", dir);
@@ -187,25 +206,15 @@ static int list_board_dir(const char *dir, input *in) {
       long f = frame_of_name(e->d_name);
       if (f < 0) continue;
       found++;
-      if (in->n_frames == fcap) {
-        size_t nc = fcap ? 2 * fcap : 64;
-        long *a = hfc_realloc_array(in->frames, nc, sizeof *a);
-        if (!a) {
-          closedir(d);
-          return HFC_ENOMEM;
-        }
-        in->frames = a, fcap = nc;
+      if (push_frame(in, &fcap, f) < 0) {
+        closedir(d);
+        return HFC_ENOMEM;
       }
-      in->frames[in->n_frames++] = f;
     }
     closedir(d);
     HFC_RETURN_ERROR_IF(!found, HFC_ENOENT, "%s: no NNNNNN.png images", camdir);
   }
-  qsort(in->frames, in->n_frames, sizeof *in->frames, cmp_long);
-  size_t m = 0;
-  for (size_t i = 0; i < in->n_frames; i++)
-    if (m == 0 || in->frames[m - 1] != in->frames[i]) in->frames[m++] = in->frames[i];
-  in->n_frames = m;
+  sort_unique_frames(in);
   return 0;
 }
 
@@ -235,19 +244,9 @@ static int list_detections(const char *path, hfc_calib_residual **rows, size_t *
                            r->frame, r->corner_id);
     if (i == 0 || strcmp(r->camera, r[-1].camera))
       HFC_FORWARD_IF_ERROR(push_str(&in->cams, &in->n_cams, &cap, r->camera));
-    if (in->n_frames == fcap) {
-      size_t nc = fcap ? 2 * fcap : 64;
-      long *a = hfc_realloc_array(in->frames, nc, sizeof *a);
-      if (!a) return HFC_ENOMEM;
-      in->frames = a, fcap = nc;
-    }
-    in->frames[in->n_frames++] = r->frame;
+    HFC_FORWARD_IF_ERROR(push_frame(in, &fcap, r->frame));
   }
-  qsort(in->frames, in->n_frames, sizeof *in->frames, cmp_long);
-  size_t m = 0;
-  for (size_t i = 0; i < in->n_frames; i++)
-    if (m == 0 || in->frames[m - 1] != in->frames[i]) in->frames[m++] = in->frames[i];
-  in->n_frames = m;
+  sort_unique_frames(in);
   return 0;
 }
 
