@@ -1,30 +1,38 @@
 #!/usr/bin/env bash
-# CLI test of hfc-template on the shared 8-camera studio's scan frame 0 (issue 5, criterion
-# 3): watertight, one component, vertex count within 5% of the target, mean two-sided
-# Chamfer distance to the GT body surface <= 5 mm; bad inputs give one error line and no file.
+# CLI test of hfc-template on the shared 8-camera studio's scan frames 0, 1, 2 (a turntable,
+# 15 degrees a frame; issue 5, criterion 3): watertight, one component, vertex count within 5%
+# of the target, mean two-sided Chamfer distance to the GT body surface <= 5 mm; bad inputs give
+# one error line and no file.
 #
-# The cloud: hfc-mvs's output when that tool is built (the real pipeline), else the synthetic
-# ground-truth surface samples scan/gt/points/000000.ply. The test prints which.
+# The clouds: hfc-mvs's output per scan frame when that tool is built (the real pipeline), else
+# the synthetic ground-truth surface samples scan/gt/points/NNNNNN.ply. The test prints which.
 . "$(dirname "$0")/lib.sh"
 X=$(tool hfc-template)
 check_tool_contract hfc-template
 S=${HFC_STUDIO8:?HFC_STUDIO8 not set (ctest fixture studio8)}/scan
 GT=$S/gt/meshes/000000.ply
 
+CLOUDS=(--cloud "$S/gt/points/000000.ply" --cloud "$S/gt/points/000001.ply" --cloud "$S/gt/points/000002.ply")
 CLOUD=$S/gt/points/000000.ply
 CLOUD_KIND="gt/points (synthetic surface samples)"
 if [ -x "$(tool hfc-mvs)" ]; then
-  if "$(tool hfc-mvs)" --studio "$S" --frame 0 --masks gt/masks --solo-ncc 2 -o "$T/mvs.ply" 2>"$T/mvs.err"; then
-    CLOUD=$T/mvs.ply
+  ok=1
+  for f in 0 1 2; do
+    # Strict consistency (--solo-ncc 2 turns the single-pair rescue off), as the pipeline's scan.
+    "$(tool hfc-mvs)" --studio "$S" --frame $f --masks gt/masks --solo-ncc 2 -o "$T/mvs$f.ply" 2>"$T/mvs.err" || { ok=0; break; }
+  done
+  if [ $ok = 1 ]; then
+    CLOUDS=(--cloud "$T/mvs0.ply" --cloud "$T/mvs1.ply" --cloud "$T/mvs2.ply")
+    CLOUD=$T/mvs0.ply
     CLOUD_KIND="hfc-mvs --engine cpu"
   else
     echo "hfc-mvs failed ($(head -c 300 "$T/mvs.err")); falling back to gt/points"
   fi
 fi
-echo "cloud: $CLOUD_KIND"
+echo "clouds: $CLOUD_KIND"
 
-expect_ok "$X" --studio "$S" --masks gt/masks --cloud "$CLOUD" --reference "$GT" \
-  --preview "$T/preview.png" -o "$T/tpl.ply"
+expect_ok "$X" --studio "$S" --masks gt/masks --frames 0,1,2 --turntable 15 "${CLOUDS[@]}" \
+  --reference "$GT" --preview "$T/preview.png" -o "$T/tpl.ply"
 cat "$LAST_STDERR"
 assert_file "$T/tpl.ply"
 assert_file "$T/preview.png"
@@ -36,13 +44,12 @@ assert_near "${NV:-0}" 5000 250 "(vertex count)"
 CH=$(sed -n 's/.*seen by the cameras: chamfer \([0-9.]*\) mm.*/\1/p' "$LAST_STDERR")
 CH_ALL=$(sed -n 's/.*000000\.ply: chamfer \([0-9.]*\) mm.*/\1/p' "$LAST_STDERR")
 echo "criterion 3: chamfer (seen GT surface) ${CH:-?} mm, (whole GT surface) ${CH_ALL:-?} mm, vertices ${NV:-?}"
-# Issue 5 criterion 3 asks <= 5 mm. From gt/points the template reaches 2.8 mm (seen surface);
-# from hfc-mvs's cloud it measured 5.20 mm seen / 9.59 mm whole (Poisson closes the skirt and
-# bulges where the cloud is thin): the bounds below hold the measured level as a regression
-# guard, and the gap is a known limit (docs/recon.md).
+# Issue 5 criterion 3 asks <= 5 mm. From hfc-mvs's three clouds it measured 3.94 mm on the seen
+# GT surface (frame 0's cloud alone: 5.20 mm) and 8.42 mm on the whole (the legs under the skirt,
+# which no camera sees, and the Poisson surface closing the skirt's hem; docs/recon.md).
 if [ "$CLOUD_KIND" = "hfc-mvs --engine cpu" ]; then
-  assert_near "${CH:-99}" 3.25 3.25 "(chamfer to the seen GT surface, mm; MVS cloud)"
-  assert_near "${CH_ALL:-99}" 6 6 "(chamfer to the whole GT surface, mm; MVS cloud, the skirt hides the legs)"
+  assert_near "${CH:-99}" 2.5 2.5 "(chamfer to the seen GT surface, mm; MVS clouds; criterion 3: <= 5)"
+  assert_near "${CH_ALL:-99}" 5 5 "(chamfer to the whole GT surface, mm; MVS clouds, the skirt hides the legs)"
 else
   assert_near "${CH:-99}" 2.5 2.5 "(chamfer to the seen GT surface, mm)"
   assert_near "${CH_ALL:-99}" 5 5 "(chamfer to the whole GT surface, mm; the skirt hides the legs)"
