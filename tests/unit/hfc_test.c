@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <ftw.h>
 #include <unistd.h>
 
 #include "core/hfc_error.h"
@@ -34,15 +35,34 @@ void hfc__assert_ok(int rc, const char *expr, const char *file, int line) {
   _fail(file, line);
 }
 
+static char tmp_dir[4096];
+static pid_t tmp_owner; /* a forked child that exits must not remove its parent's folder */
+
+static int remove_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw) {
+  (void)st, (void)flag, (void)ftw;
+  remove(path); /* keep going: a leftover is harmless */
+  return 0;
+}
+
+/* Every test binary made one more unit-XXXXXX folder that nothing removed (170 of them in a
+ * day's build tree). HFC_KEEP_TMP=1 keeps it for a post-mortem. */
+static void remove_tmpdir(void) {
+  const char *keep = getenv("HFC_KEEP_TMP");
+  if (tmp_dir[0] && getpid() == tmp_owner && !(keep && *keep && strcmp(keep, "0")))
+    nftw(tmp_dir, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+}
+
 const char *hfc_test_tmpdir(void) {
-  static char dir[4096];
+  char *dir = tmp_dir;
   if (dir[0]) return dir;
+  tmp_owner = getpid();
+  atexit(remove_tmpdir);
   const char *base = getenv("HFC_TEST_TMP");
   if (!base || !*base) base = "/tmp";
   hfc_path_mkdirs(base);
-  snprintf(dir, sizeof dir, "%s/unit-XXXXXX", base);
+  snprintf(dir, sizeof tmp_dir, "%s/unit-XXXXXX", base);
   if (!mkdtemp(dir)) {
-    snprintf(dir, sizeof dir, "/tmp/hfc-unit-%d", (int)getpid());
+    snprintf(dir, sizeof tmp_dir, "/tmp/hfc-unit-%d", (int)getpid());
     hfc_path_mkdirs(dir);
   }
   return dir;
