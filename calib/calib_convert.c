@@ -1,19 +1,18 @@
 /* hfc-calib convert: camera sets between COLMAP models (text/binary), EasyMocap intri.yml +
- * extri.yml and nerfstudio transforms.json. COLMAP <-> YAML goes through io/hfc_camyaml.h (the
- * pixel-shift rule lives there); transforms.json through io/hfc_nerfstudio.h; YAML <-> JSON
- * passes through a COLMAP model in memory. hfc-camconv is the older COLMAP <-> YAML subset. */
+ * extri.yml and nerfstudio transforms.json. The conversion is io/hfc_camconvert.h's; this file
+ * holds the options, the input detection and the summary lines. hfc-camconv is the older
+ * COLMAP <-> YAML subset of the same conversion. */
 #include <stdio.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "calib_cmds.h"
 #include "core/hfc_cli.h"
 #include "core/hfc_error.h"
 #include "core/hfc_log.h"
 #include "core/hfc_path.h"
+#include "io/hfc_camconvert.h"
 #include "io/hfc_camyaml.h"
 #include "io/hfc_colmap.h"
-#include "io/hfc_nerfstudio.h"
 
 enum { F_AUTO = 0, F_COLMAP = 1, F_YAML = 2, F_NERF = 3 };
 static const char *const F_NAME[] = {"auto", "COLMAP", "EasyMocap YAML", "nerfstudio"};
@@ -43,7 +42,7 @@ static const hfc_opt OPTS[] = {
      "YAML -> COLMAP/JSON image name = camera name + EXT (default .jpg)", NULL, 0, 0},
     {"camera-model", 0, HFC_OPT_CHOICE, &cl.model, "MODEL",
      "COLMAP model for YAML cameras (auto: the smallest that holds the values exactly)",
-     "auto|SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV|FULL_OPENCV", 0, 0},
+     HFC_CAMCONVERT_MODEL_CHOICES, 0, 0},
     {"no-pixel-shift", 0, HFC_OPT_FLAG, &cl.no_shift, NULL,
      "YAML cx, cy equal COLMAP's (default: COLMAP cx = OpenCV cx + 0.5)", NULL, 0, 0},
     {"image-size", 0, HFC_OPT_STRING, &cl.image_size, "WxH",
@@ -67,36 +66,17 @@ static const hfc_tool TOOL = {
     1,
     1};
 
-static int is_dir(const char *p) {
-  struct stat st;
-  return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
-}
-
-static int ends_with(const char *s, const char *suffix) {
-  size_t a = strlen(s), b = strlen(suffix);
-  return a >= b && strcmp(s + a - b, suffix) == 0;
-}
-
-/* The transforms.json path of IN or OUT: the path itself for *.json, else DIR/transforms.json. */
-static int json_path(const char *p, char *buf, size_t cap) {
-  if (ends_with(p, ".json")) {
-    snprintf(buf, cap, "%s", p);
-    return HFC_OK;
-  }
-  return hfc_path_join(buf, cap, p, "transforms.json");
-}
-
 static int detect_input(const char *in) {
   char js[4096];
   if (!hfc_path_exists(in)) return hfc_error_set(HFC_ENOENT, "%s: no such file or folder", in);
-  if (!is_dir(in)) {
+  if (!hfc_camconvert_is_dir(in)) {
     if (cl.from == F_AUTO || cl.from == F_NERF) return F_NERF;
     return hfc_error_set(HFC_EINVAL, "%s: not a folder (%s input is a folder)", in, F_NAME[cl.from]);
   }
-  HFC_FORWARD_IF_ERROR(json_path(in, js, sizeof js));
+  HFC_FORWARD_IF_ERROR(hfc_camconvert_json_path(in, js, sizeof js));
   int easy = hfc_camyaml_detect(in);
   int colmap = hfc_colmap_detect(in);
-  int nerf = hfc_path_exists(js) && !is_dir(js);
+  int nerf = hfc_path_exists(js) && !hfc_camconvert_is_dir(js);
   if (cl.from == F_COLMAP) return colmap < 0 ? colmap : F_COLMAP;
   if (cl.from == F_YAML) return F_YAML; /* the reader names the missing file */
   if (cl.from == F_NERF) return F_NERF;
@@ -114,90 +94,48 @@ static int detect_input(const char *in) {
                        in);
 }
 
-static int model_id_of_choice(int choice) {
-  static const int ids[] = {-1,
-                            HFC_CAMERA_SIMPLE_PINHOLE,
-                            HFC_CAMERA_PINHOLE,
-                            HFC_CAMERA_SIMPLE_RADIAL,
-                            HFC_CAMERA_RADIAL,
-                            HFC_CAMERA_OPENCV,
-                            HFC_CAMERA_FULL_OPENCV};
-  return ids[choice];
+static int ends_with(const char *s, const char *suffix) {
+  size_t a = strlen(s), b = strlen(suffix);
+  return a >= b && strcmp(s + a - b, suffix) == 0;
 }
 
 static int run(const char *in) {
-  int rc = HFC_OK;
-  hfc_colmap_model *model = NULL;
-  hfc_camyaml_set *set = NULL;
-  char js[4096];
-  hfc_camyaml_conv_opts o = hfc_camyaml_conv_opts_default();
-  o.naming = cl.names;
-  o.no_pixel_shift = cl.no_shift;
-  o.colmap_model = model_id_of_choice(cl.model);
-  o.image_ext = cl.image_ext;
-  o.default_width = cl.width;
-  o.default_height = cl.height;
-  o.label = in;
+  hfc_camconvert_opts o = {hfc_camyaml_conv_opts_default(), HFC_COLMAP_TEXT, cl.prefix};
+  hfc_camconvert_result r;
+  o.conv.naming = cl.names;
+  o.conv.no_pixel_shift = cl.no_shift;
+  o.conv.colmap_model = hfc_camconvert_model_of_choice(cl.model);
+  o.conv.image_ext = cl.image_ext;
+  o.conv.default_width = cl.width;
+  o.conv.default_height = cl.height;
+  o.conv.label = in;
+  o.colmap_type = cl.type == 1 ? HFC_COLMAP_BINARY : HFC_COLMAP_TEXT;
   int from = detect_input(in);
   if (from < 0) return from;
   int to = cl.to != F_AUTO         ? cl.to
            : ends_with(cl.out, ".json") ? F_NERF
            : from == F_COLMAP      ? F_YAML
                                    : F_COLMAP;
-
-  if (from == F_COLMAP) HFC_CHECK_GOTO(rc, hfc_colmap_read(in, &model), done);
-  if (from == F_YAML) HFC_CHECK_GOTO(rc, hfc_camyaml_read_dir(in, &set), done);
-  if (from == F_NERF) {
-    HFC_CHECK_GOTO(rc, json_path(in, js, sizeof js), done);
-    HFC_CHECK_GOTO(rc, hfc_nerfstudio_read(js, cl.prefix, &model), done);
-  }
-  if (to == F_YAML && !set) HFC_CHECK_GOTO(rc, hfc_camyaml_from_colmap(model, &o, &set), done);
-  if (to != F_YAML && !model) HFC_CHECK_GOTO(rc, hfc_camyaml_to_colmap(set, &o, &model), done);
-  /* Everything is checked before OUT is created: a bad input leaves nothing behind. */
-  if (to == F_YAML)
-    HFC_CHECK_GOTO(rc, hfc_camyaml_check(set, in), done);
-  else
-    HFC_CHECK_GOTO(rc, hfc_colmap_model_check(model, in), done);
-
+  HFC_FORWARD_IF_ERROR(hfc_camconvert_run(in, (hfc_camfmt)from, cl.out, (hfc_camfmt)to, &o, &r));
   if (to == F_NERF) {
-    HFC_CHECK_GOTO(rc, json_path(cl.out, js, sizeof js), done);
-    if (is_dir(js)) HFC_FAIL_GOTO(rc, done, HFC_EINVAL, "%s: is a folder", js);
-    HFC_CHECK_GOTO(rc, hfc_path_mkdirs_for(js), done);
-    HFC_CHECK_GOTO(rc, hfc_nerfstudio_write(js, model, cl.prefix), done);
-    hfc_info("%s: wrote %zu frames (from %s)", js, model->n_images, F_NAME[from]);
-    goto done;
-  }
-  if (hfc_path_exists(cl.out) && !is_dir(cl.out))
-    HFC_FAIL_GOTO(rc, done, HFC_EINVAL, "%s: exists and is not a folder", cl.out);
-  HFC_CHECK_GOTO(rc, hfc_path_mkdirs(cl.out), done);
-  if (to == F_COLMAP) {
-    hfc_colmap_type type = cl.type == 1 ? HFC_COLMAP_BINARY : HFC_COLMAP_TEXT;
-    HFC_CHECK_GOTO(rc, hfc_colmap_write(cl.out, model, type), done);
-    if (type == HFC_COLMAP_TEXT && hfc_colmap_detect(cl.out) == HFC_COLMAP_BINARY)
+    hfc_info("%s: wrote %zu frames (from %s)", r.path, r.n_images, F_NAME[from]);
+  } else if (to == F_COLMAP) {
+    if (r.stale_binary)
       hfc_warn("%s: also holds a binary model, which COLMAP reads instead of the new text",
                cl.out);
     hfc_info("%s: wrote a COLMAP %s model: %zu cameras, %zu images (from %s)", cl.out,
-             type == HFC_COLMAP_TEXT ? "text" : "binary", model->n_cameras, model->n_images,
+             o.colmap_type == HFC_COLMAP_TEXT ? "text" : "binary", r.n_cameras, r.n_images,
              F_NAME[from]);
   } else {
-    HFC_CHECK_GOTO(rc, hfc_camyaml_write_dir(cl.out, set), done);
-    hfc_info("%s: wrote intri.yml and extri.yml: %zu cameras (from %s)", cl.out, set->n_cameras,
+    hfc_info("%s: wrote intri.yml and extri.yml: %zu cameras (from %s)", cl.out, r.n_cameras,
              F_NAME[from]);
   }
-done:
-  hfc_colmap_model_free(model);
-  hfc_camyaml_free(set);
-  return rc;
+  return HFC_OK;
 }
 
 static int opts_check(void) {
   if (!cl.out) return hfc_error_set(HFC_EINVAL, "-o is required");
-  if (cl.image_size) {
-    char extra;
-    if (sscanf(cl.image_size, "%dx%d%c", &cl.width, &cl.height, &extra) != 2 || cl.width < 1 ||
-        cl.height < 1)
-      return hfc_error_set(HFC_EINVAL, "--image-size: \"%s\" is not WIDTHxHEIGHT", cl.image_size);
-  }
+  if (cl.image_size) return hfc_camconvert_parse_size(cl.image_size, &cl.width, &cl.height);
   return HFC_OK;
 }
 

@@ -1,14 +1,14 @@
 /* hfc-camconv: converts camera sets between COLMAP models (text or binary) and EasyMocap
- * intri.yml/extri.yml folders. */
+ * intri.yml/extri.yml folders; the conversion is io/hfc_camconvert.h's (shared with
+ * hfc-calib convert). */
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "core/hfc_cli.h"
 #include "core/hfc_error.h"
 #include "core/hfc_log.h"
 #include "core/hfc_path.h"
+#include "io/hfc_camconvert.h"
 #include "io/hfc_camyaml.h"
 #include "io/hfc_colmap.h"
 
@@ -36,7 +36,7 @@ static const hfc_opt OPTS[] = {
      "COLMAP image name = camera name + EXT (default .jpg)", NULL, 0, 0},
     {"camera-model", 0, HFC_OPT_CHOICE, &cl.camera_model, "MODEL",
      "COLMAP model to write (auto: the smallest that holds the values exactly)",
-     "auto|SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV|FULL_OPENCV", 0, 0},
+     HFC_CAMCONVERT_MODEL_CHOICES, 0, 0},
     {"no-pixel-shift", 0, HFC_OPT_FLAG, &cl.no_pixel_shift, NULL,
      "copy cx, cy unchanged (default: COLMAP cx = OpenCV cx + 0.5)", NULL, 0, 0},
     {"image-size", 0, HFC_OPT_STRING, &cl.image_size, "WxH",
@@ -58,25 +58,9 @@ static const hfc_tool TOOL = {
     2,
     2};
 
-static int model_id_of_choice(int choice) {
-  static const int ids[] = {-1,
-                            HFC_CAMERA_SIMPLE_PINHOLE,
-                            HFC_CAMERA_PINHOLE,
-                            HFC_CAMERA_SIMPLE_RADIAL,
-                            HFC_CAMERA_RADIAL,
-                            HFC_CAMERA_OPENCV,
-                            HFC_CAMERA_FULL_OPENCV};
-  return ids[choice];
-}
-
-static int is_dir(const char *p) {
-  struct stat st;
-  return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
-}
-
 static int detect_input(const char *in) {
   if (!hfc_path_exists(in)) return hfc_error_set(HFC_ENOENT, "%s: no such folder", in);
-  if (!is_dir(in)) return hfc_error_set(HFC_EINVAL, "%s: not a folder", in);
+  if (!hfc_camconvert_is_dir(in)) return hfc_error_set(HFC_EINVAL, "%s: not a folder", in);
   int easy = hfc_camyaml_detect(in);
   int colmap = hfc_colmap_detect(in);
   if (cl.input_format == FMT_EASYMOCAP || (cl.input_format == FMT_AUTO && easy && colmap < 0))
@@ -100,73 +84,43 @@ static int detect_input(const char *in) {
 }
 
 static int run(const char *in, const char *out) {
-  int rc = HFC_OK;
-  hfc_colmap_model *model = NULL;
-  hfc_camyaml_set *set = NULL;
-  char label[4200];
-  hfc_camyaml_conv_opts o = hfc_camyaml_conv_opts_default();
-  o.naming = cl.names;
-  o.no_pixel_shift = cl.no_pixel_shift;
-  o.colmap_model = model_id_of_choice(cl.camera_model);
-  o.image_ext = cl.image_ext;
-  o.default_width = cl.width;
-  o.default_height = cl.height;
+  hfc_camconvert_opts o = {hfc_camyaml_conv_opts_default(), HFC_COLMAP_TEXT, NULL};
+  hfc_camconvert_result r;
+  o.conv.naming = cl.names;
+  o.conv.no_pixel_shift = cl.no_pixel_shift;
+  o.conv.colmap_model = hfc_camconvert_model_of_choice(cl.camera_model);
+  o.conv.image_ext = cl.image_ext;
+  o.conv.default_width = cl.width;
+  o.conv.default_height = cl.height;
+  o.conv.label = in;
+  o.colmap_type = cl.output_type == 1 ? HFC_COLMAP_BINARY : HFC_COLMAP_TEXT;
   int from = detect_input(in);
   if (from < 0) return from;
   /* --output-type alone asks for COLMAP output (txt <-> bin from a COLMAP input). */
   int to = cl.format != FMT_AUTO ? cl.format
            : cl.output_type >= 0 ? FMT_COLMAP
                                  : (from == FMT_COLMAP ? FMT_EASYMOCAP : FMT_COLMAP);
-  snprintf(label, sizeof label, "%s", in);
-  o.label = label;
-
-  if (from == FMT_COLMAP)
-    HFC_CHECK_GOTO(rc, hfc_colmap_read(in, &model), done);
-  else
-    HFC_CHECK_GOTO(rc, hfc_camyaml_read_dir(in, &set), done);
-  if (from == FMT_COLMAP && to == FMT_EASYMOCAP)
-    HFC_CHECK_GOTO(rc, hfc_camyaml_from_colmap(model, &o, &set), done);
-  if (from == FMT_EASYMOCAP && to == FMT_COLMAP)
-    HFC_CHECK_GOTO(rc, hfc_camyaml_to_colmap(set, &o, &model), done);
-  /* Check before creating OUT, so that a bad input leaves no folder behind. */
-  if (to == FMT_COLMAP)
-    HFC_CHECK_GOTO(rc, hfc_colmap_model_check(model, in), done);
-  else
-    HFC_CHECK_GOTO(rc, hfc_camyaml_check(set, in), done);
-
-  if (hfc_path_exists(out) && !is_dir(out))
-    HFC_FAIL_GOTO(rc, done, HFC_EINVAL, "%s: exists and is not a folder", out);
-  HFC_CHECK_GOTO(rc, hfc_path_mkdirs(out), done);
+  HFC_FORWARD_IF_ERROR(hfc_camconvert_run(
+      in, from == FMT_COLMAP ? HFC_CAMFMT_COLMAP : HFC_CAMFMT_YAML, out,
+      to == FMT_COLMAP ? HFC_CAMFMT_COLMAP : HFC_CAMFMT_YAML, &o, &r));
   if (to == FMT_COLMAP) {
-    hfc_colmap_type type = cl.output_type == 1 ? HFC_COLMAP_BINARY : HFC_COLMAP_TEXT;
-    HFC_CHECK_GOTO(rc, hfc_colmap_write(out, model, type), done);
-    /* COLMAP reads .bin first: stale binaries beside new text would win. */
-    if (type == HFC_COLMAP_TEXT && hfc_colmap_detect(out) == HFC_COLMAP_BINARY)
+    if (r.stale_binary)
       hfc_warn("%s: also holds a binary model, which COLMAP reads instead of the new text", out);
     hfc_info("%s: wrote a COLMAP %s model: %zu cameras, %zu images, %zu points3D", out,
-             type == HFC_COLMAP_TEXT ? "text" : "binary", model->n_cameras, model->n_images,
-             model->n_points3d);
+             o.colmap_type == HFC_COLMAP_TEXT ? "text" : "binary", r.n_cameras, r.n_images,
+             r.n_points3d);
   } else {
-    HFC_CHECK_GOTO(rc, hfc_camyaml_write_dir(out, set), done);
-    hfc_info("%s: wrote intri.yml and extri.yml: %zu cameras (from %s)", out, set->n_cameras,
+    hfc_info("%s: wrote intri.yml and extri.yml: %zu cameras (from %s)", out, r.n_cameras,
              FMT_NAME[from]);
   }
-done:
-  hfc_colmap_model_free(model);
-  hfc_camyaml_free(set);
-  return rc;
+  return HFC_OK;
 }
 
 /* Option checks that need no input: usage errors (exit 2). */
 static int opts_check(void) {
   if (cl.output_type >= 0 && cl.format == FMT_EASYMOCAP)
     return hfc_error_set(HFC_EINVAL, "--output-type applies to COLMAP output only");
-  if (cl.image_size) {
-    char extra;
-    if (sscanf(cl.image_size, "%dx%d%c", &cl.width, &cl.height, &extra) != 2 || cl.width < 1 ||
-        cl.height < 1)
-      return hfc_error_set(HFC_EINVAL, "--image-size: \"%s\" is not WIDTHxHEIGHT", cl.image_size);
-  }
+  if (cl.image_size) return hfc_camconvert_parse_size(cl.image_size, &cl.width, &cl.height);
   return HFC_OK;
 }
 
