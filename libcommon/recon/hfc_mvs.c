@@ -685,9 +685,42 @@ static void make_partner(const level *r, const level *n, partner *p) {
   }
 }
 
+/* Floats of one row's pix_ctx.W scratch. */
+static size_t scratch_floats(int np, const hfc_mvs_opts *o) {
+  return (size_t)N_SLANTS * np * (2 * o->window + 1) * (2 * o->window + 1) * 3;
+}
+
+/* Clears pixel (x, y) of r to "no depth" and prepares pc for it (reference window, partner
+ * points); 0 when the pixel has no hull range, too little texture or no ray: it stays empty. */
+static int pixel_begin(level *r, const partner *P, int np, int x, int y, double min_texture,
+                       const hfc_mvs_opts *o, pix_ctx *pc) {
+  size_t i = (size_t)y * r->w + x;
+  double q[3];
+  r->depth[i] = 0;
+  r->score[i] = -3;
+  r->slant[i] = 0;
+  if (r->zmax[i] <= 0) return 0;
+  if (!ref_window(r, x, y, o->window, min_texture, pc)) return 0;
+  if (pixel_ray(&r->cm, x + 0.5, y + 0.5, q) < 0) return 0;
+  pix_setup(r, P, np, o->window, q, pc);
+  return 1;
+}
+
+/* A short sweep of +-2 fine steps around zc (clipped to [zmin, zmax]) with slant k0; its winner
+ * replaces (*z, *k, *s) when it scores above *s. */
+static void resweep(const partner *P, pix_ctx *pc, int k0, double zc, double zmin, double zmax,
+                    const hfc_mvs_opts *o, double *z, int *k, float *s) {
+  double zz;
+  float ss;
+  int kk;
+  double a0 = fmax(zc - 2 * o->fine_step, zmin), a1 = fmin(zc + 2 * o->fine_step, zmax);
+  if (sweep(P, pc, k0, k0, a0, a1, o->fine_step, &zz, &kk, &ss) && ss > *s)
+    *z = zz, *k = kk, *s = ss;
+}
+
 /* Half-resolution sweep over the whole hull range of every pixel, every slant. */
 static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *o) {
-  size_t wn = (size_t)N_SLANTS * np * (2 * o->window + 1) * (2 * o->window + 1) * 3;
+  size_t wn = scratch_floats(np, o);
   int rc = 0;
 #pragma omp parallel for schedule(dynamic, 2)
   for (int y = 0; y < r->h; y++) {
@@ -700,16 +733,10 @@ static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *
     }
     for (int x = 0; x < r->w; x++) {
       size_t i = (size_t)y * r->w + x;
-      r->depth[i] = 0;
-      r->score[i] = -3;
-      r->slant[i] = 0;
-      if (r->zmax[i] <= 0) continue;
-      double q[3], z;
+      double z;
       float s;
       int k;
-      if (!ref_window(r, x, y, o->window, o->min_texture * 0.5, &pc)) continue;
-      if (pixel_ray(&r->cm, x + 0.5, y + 0.5, q) < 0) continue;
-      pix_setup(r, P, np, o->window, q, &pc);
+      if (!pixel_begin(r, P, np, x, y, o->min_texture * 0.5, o, &pc)) continue;
       if (!sweep(P, &pc, 0, N_SLANTS - 1, r->zmin[i], r->zmax[i], o->depth_step, &z, &k, &s))
         continue;
       r->depth[i] = (float)z;
@@ -731,7 +758,7 @@ static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *
 static int depth_fine(level *r, const level *c, const partner *P, int np, const hfc_mvs_opts *o) {
   double half = FINE_RANGE * o->depth_step;
   double cand_min = 0.5 * o->min_ncc;
-  size_t wn = (size_t)N_SLANTS * np * (2 * o->window + 1) * (2 * o->window + 1) * 3;
+  size_t wn = scratch_floats(np, o);
   int rc = 0;
 #pragma omp parallel for schedule(dynamic, 2)
   for (int y = 0; y < r->h; y++) {
@@ -744,14 +771,7 @@ static int depth_fine(level *r, const level *c, const partner *P, int np, const 
     }
     for (int x = 0; x < r->w; x++) {
       size_t i = (size_t)y * r->w + x;
-      r->depth[i] = 0;
-      r->score[i] = -3;
-      r->slant[i] = 0;
-      if (r->zmax[i] <= 0) continue;
-      double q[3];
-      if (!ref_window(r, x, y, o->window, o->min_texture, &pc)) continue;
-      if (pixel_ray(&r->cm, x + 0.5, y + 0.5, q) < 0) continue;
-      pix_setup(r, P, np, o->window, q, &pc);
+      if (!pixel_begin(r, P, np, x, y, o->min_texture, o, &pc)) continue;
       int px = x / 2, py = y / 2, kc = 0;
       double zc = 0;
       float sc = -3;
@@ -778,14 +798,7 @@ static int depth_fine(level *r, const level *c, const partner *P, int np, const 
         float t = ncc_at(P, &pc, j, z);
         if (t > sb) sb = t, kb = j;
       }
-      if (kb != k) {
-        double zz;
-        float ss;
-        int kk;
-        double a0 = fmax(z - 2 * o->fine_step, r->zmin[i]), a1 = fmin(z + 2 * o->fine_step, r->zmax[i]);
-        if (sweep(P, &pc, kb, kb, a0, a1, o->fine_step, &zz, &kk, &ss) && ss > s)
-          z = zz, k = kk, s = ss;
-      }
+      if (kb != k) resweep(P, &pc, kb, z, r->zmin[i], r->zmax[i], o, &z, &k, &s);
       r->depth[i] = (float)z;
       r->score[i] = s;
       r->slant[i] = (uint8_t)k;
@@ -802,7 +815,7 @@ static int depth_fine(level *r, const level *c, const partner *P, int np, const 
 static int depth_propagate(level *r, const float *prev_depth, const float *prev_score,
                            const uint8_t *prev_slant, const partner *P, int np,
                            const hfc_mvs_opts *o) {
-  size_t wn = (size_t)N_SLANTS * np * (2 * o->window + 1) * (2 * o->window + 1) * 3;
+  size_t wn = scratch_floats(np, o);
   int rc = 0;
 #pragma omp parallel for schedule(dynamic, 2)
   for (int y = 0; y < r->h; y++) {
@@ -838,12 +851,7 @@ static int depth_propagate(level *r, const float *prev_depth, const float *prev_
           if (s > sb) sb = s, zb = z, kb = prev_slant[j], improved = 1;
         }
       if (!improved) continue;
-      double zz;
-      float ss;
-      int kk;
-      double a0 = fmax(zb - 2 * o->fine_step, r->zmin[i]), a1 = fmin(zb + 2 * o->fine_step, r->zmax[i]);
-      if (sweep(P, &pc, kb, kb, a0, a1, o->fine_step, &zz, &kk, &ss) && ss > sb)
-        zb = zz, kb = kk, sb = ss;
+      resweep(P, &pc, kb, zb, r->zmin[i], r->zmax[i], o, &zb, &kb, &sb);
       r->depth[i] = (float)zb;
       r->score[i] = sb;
       r->slant[i] = (uint8_t)kb;
