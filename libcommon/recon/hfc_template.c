@@ -9,6 +9,7 @@
 #include "core/hfc_error.h"
 #include "core/hfc_log.h"
 #include "core/hfc_rng.h"
+#include "geom/hfc_tri.h"
 #include "recon/hfc_hull.h"
 #include "recon/hfc_qem.h"
 #include "render/hfc_raster.h"
@@ -312,47 +313,6 @@ out:
 
 /* ---- evaluation: surface-to-surface distances ---- */
 
-static double pt_tri_d2(const double p[3], const double a[3], const double b[3],
-                        const double c[3]) {
-  /* Closest point on a triangle by Voronoi regions (Ericson, Real-Time Collision Detection,
-   * section 5.1.5). */
-  double ab[3], ac[3], ap[3], bp[3], cp[3], q[3];
-  for (int k = 0; k < 3; k++) {
-    ab[k] = b[k] - a[k];
-    ac[k] = c[k] - a[k];
-    ap[k] = p[k] - a[k];
-    bp[k] = p[k] - b[k];
-    cp[k] = p[k] - c[k];
-  }
-#define DOT3(x, y) ((x)[0] * (y)[0] + (x)[1] * (y)[1] + (x)[2] * (y)[2])
-  double d1 = DOT3(ab, ap), d2 = DOT3(ac, ap), d3 = DOT3(ab, bp), d4 = DOT3(ac, bp),
-         d5 = DOT3(ab, cp), d6 = DOT3(ac, cp);
-  double va = d3 * d6 - d5 * d4, vb = d5 * d2 - d1 * d6, vc = d1 * d4 - d3 * d2;
-  if (d1 <= 0 && d2 <= 0) {
-    memcpy(q, a, sizeof q);
-  } else if (d3 >= 0 && d4 <= d3) {
-    memcpy(q, b, sizeof q);
-  } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    double v = d1 / (d1 - d3);
-    for (int k = 0; k < 3; k++) q[k] = a[k] + v * ab[k];
-  } else if (d6 >= 0 && d5 <= d6) {
-    memcpy(q, c, sizeof q);
-  } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    double w = d2 / (d2 - d6);
-    for (int k = 0; k < 3; k++) q[k] = a[k] + w * ac[k];
-  } else if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    for (int k = 0; k < 3; k++) q[k] = b[k] + w * (c[k] - b[k]);
-  } else {
-    double den = va + vb + vc;
-    double v = den != 0 ? vb / den : 0, w = den != 0 ? vc / den : 0;
-    for (int k = 0; k < 3; k++) q[k] = a[k] + ab[k] * v + ac[k] * w;
-  }
-  double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
-  return DOT3(d, d);
-#undef DOT3
-}
-
 typedef struct tgrid {
   const hfc_mesh *m;
   double lo[3], h;
@@ -454,7 +414,7 @@ static double tgrid_dist(const tgrid *g, const double p[3]) {
               B[k] = m->positions[3 * T[1] + k];
               C[k] = m->positions[3 * T[2] + k];
             }
-            double d2 = pt_tri_d2(p, A, B, C);
+            double d2 = hfc_tri_dist2(p, A, B, C);
             if (d2 < best) best = d2;
           }
         }

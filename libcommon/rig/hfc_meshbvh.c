@@ -8,6 +8,7 @@
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
 #include "geom/hfc_mesh.h"
+#include "geom/hfc_tri.h"
 
 #define LEAF_SIZE 4
 #define MAX_DEPTH 64
@@ -262,57 +263,6 @@ int hfc_meshbvh_inside(const hfc_meshbvh *b, const double q[3]) {
   return votes >= 2;
 }
 
-/* Closest point on triangle (Ericson, Real-Time Collision Detection 5.1.5). */
-static void closest_on_tri(const double *v, const double p[3], double out[3]) {
-  const double *a = v, *bb = v + 3, *c = v + 6;
-  double ab[3], ac[3], ap[3], bp[3], cp[3];
-  for (int k = 0; k < 3; k++)
-    ab[k] = bb[k] - a[k], ac[k] = c[k] - a[k], ap[k] = p[k] - a[k], bp[k] = p[k] - bb[k],
-    cp[k] = p[k] - c[k];
-#define DOT(x, y) ((x)[0] * (y)[0] + (x)[1] * (y)[1] + (x)[2] * (y)[2])
-  double d1 = DOT(ab, ap), d2 = DOT(ac, ap);
-  if (d1 <= 0 && d2 <= 0) {
-    memcpy(out, a, 3 * sizeof *out);
-    return;
-  }
-  double d3 = DOT(ab, bp), d4 = DOT(ac, bp);
-  if (d3 >= 0 && d4 <= d3) {
-    memcpy(out, bb, 3 * sizeof *out);
-    return;
-  }
-  double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    double t = d1 / (d1 - d3);
-    for (int k = 0; k < 3; k++) out[k] = a[k] + t * ab[k];
-    return;
-  }
-  double d5 = DOT(ab, cp), d6 = DOT(ac, cp);
-  if (d6 >= 0 && d5 <= d6) {
-    memcpy(out, c, 3 * sizeof *out);
-    return;
-  }
-  double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    double t = d2 / (d2 - d6);
-    for (int k = 0; k < 3; k++) out[k] = a[k] + t * ac[k];
-    return;
-  }
-  double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-    double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    for (int k = 0; k < 3; k++) out[k] = bb[k] + t * (c[k] - bb[k]);
-    return;
-  }
-  double den = va + vb + vc;
-  if (!(fabs(den) > 0)) {
-    memcpy(out, a, 3 * sizeof *out);
-    return;
-  }
-  double s = vb / den, w = vc / den;
-  for (int k = 0; k < 3; k++) out[k] = a[k] + ab[k] * s + ac[k] * w;
-#undef DOT
-}
-
 static double box_dist2(const node *n, const double q[3]) {
   double s = 0.0;
   for (int k = 0; k < 3; k++) {
@@ -346,7 +296,8 @@ double hfc_meshbvh_closest(const hfc_meshbvh *b, const double q[3], double out_p
     }
     for (uint32_t i = n->first; i < n->first + n->count; i++) {
       double p[3];
-      closest_on_tri(b->v + 9 * (size_t)i, q, p);
+      const double *v = b->v + 9 * (size_t)i;
+      hfc_tri_closest_point(q, v, v + 3, v + 6, p);
       double d = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
                  (p[2] - q[2]) * (p[2] - q[2]);
       if (d < best) {

@@ -8,6 +8,7 @@
 
 #include "core/hfc_alloc.h"
 #include "core/hfc_error.h"
+#include "geom/hfc_tri.h"
 #include "recon/hfc_meshclean.h"
 #include "recon/hfc_qem.h"
 
@@ -101,45 +102,6 @@ static hfc_mesh *torus(int nu, int nv) {
   return m;
 }
 
-/* Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5). */
-static double pt_tri_d2(const double p[3], const double a[3], const double b[3],
-                        const double c[3]) {
-  double ab[3], ac[3], ap[3], bp[3], cp[3], q[3];
-  for (int k = 0; k < 3; k++) {
-    ab[k] = b[k] - a[k];
-    ac[k] = c[k] - a[k];
-    ap[k] = p[k] - a[k];
-    bp[k] = p[k] - b[k];
-    cp[k] = p[k] - c[k];
-  }
-#define DOT(x, y) ((x)[0] * (y)[0] + (x)[1] * (y)[1] + (x)[2] * (y)[2])
-  double d1 = DOT(ab, ap), d2 = DOT(ac, ap), d3 = DOT(ab, bp), d4 = DOT(ac, bp), d5 = DOT(ab, cp),
-         d6 = DOT(ac, cp);
-  double va = d3 * d6 - d5 * d4, vb = d5 * d2 - d1 * d6, vc = d1 * d4 - d3 * d2;
-  if (d1 <= 0 && d2 <= 0) {
-    memcpy(q, a, sizeof q);
-  } else if (d3 >= 0 && d4 <= d3) {
-    memcpy(q, b, sizeof q);
-  } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    double v = d1 / (d1 - d3);
-    for (int k = 0; k < 3; k++) q[k] = a[k] + v * ab[k];
-  } else if (d6 >= 0 && d5 <= d6) {
-    memcpy(q, c, sizeof q);
-  } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    double w = d2 / (d2 - d6);
-    for (int k = 0; k < 3; k++) q[k] = a[k] + w * ac[k];
-  } else if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    for (int k = 0; k < 3; k++) q[k] = b[k] + w * (c[k] - b[k]);
-  } else {
-    double den = 1 / (va + vb + vc), v = vb * den, w = vc * den;
-    for (int k = 0; k < 3; k++) q[k] = a[k] + ab[k] * v + ac[k] * w;
-  }
-  double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
-  return DOT(d, d);
-#undef DOT
-}
-
 /* Largest distance from a vertex of a to the surface of b (brute force). */
 static double one_sided_hausdorff(const hfc_mesh *a, const hfc_mesh *b) {
   double worst = 0;
@@ -150,7 +112,7 @@ static double one_sided_hausdorff(const hfc_mesh *a, const hfc_mesh *b) {
       double T[3][3];
       for (int c = 0; c < 3; c++)
         for (int k = 0; k < 3; k++) T[c][k] = b->positions[3 * b->face_vertices[3 * f + c] + k];
-      double d2 = pt_tri_d2(p, T[0], T[1], T[2]);
+      double d2 = hfc_tri_dist2(p, T[0], T[1], T[2]);
       if (d2 < best) best = d2;
     }
     if (best > worst) worst = best;
