@@ -68,6 +68,27 @@ void indices_to_keep(const pcl::Indices &kept, size_t n, uint8_t *keep) {
 
 }  // namespace
 
+/* Runs PCL index filter F (set up by configure) over the cloud and marks the points it keeps;
+ * every exception becomes one hfc error naming the filter. */
+template <class F, class Configure>
+static int filter_keep(const char *what, const float *xyz, size_t n, uint8_t *keep,
+                       Configure configure) {
+  try {
+    quiet();
+    F f;
+    f.setInputCloud(to_cloud(xyz, n));
+    configure(f);
+    pcl::Indices kept;
+    f.filter(kept);
+    indices_to_keep(kept, n, keep);
+    return 0;
+  } catch (const std::exception &e) {
+    return fail(what, e.what());
+  } catch (...) {
+    return fail(what, "unknown exception");
+  }
+}
+
 extern "C" int hfc_pcl_statistical_outliers(const float *xyz, size_t n, int mean_k, double std_mul,
                                             uint8_t *keep) {
   const char *what = "statistical outlier removal";
@@ -80,21 +101,11 @@ extern "C" int hfc_pcl_statistical_outliers(const float *xyz, size_t n, int mean
     std::memset(keep, 1, n);
     return 0;
   }
-  try {
-    quiet();
-    pcl::StatisticalOutlierRemoval<pcl::PointXYZ> f;
-    f.setInputCloud(to_cloud(xyz, n));
-    f.setMeanK(mean_k);
-    f.setStddevMulThresh(std_mul);
-    pcl::Indices kept;
-    f.filter(kept);
-    indices_to_keep(kept, n, keep);
-    return 0;
-  } catch (const std::exception &e) {
-    return fail(what, e.what());
-  } catch (...) {
-    return fail(what, "unknown exception");
-  }
+  return filter_keep<pcl::StatisticalOutlierRemoval<pcl::PointXYZ>>(what, xyz, n, keep,
+                                                                    [&](auto &f) {
+                                                                      f.setMeanK(mean_k);
+                                                                      f.setStddevMulThresh(std_mul);
+                                                                    });
 }
 
 extern "C" int hfc_pcl_radius_outliers(const float *xyz, size_t n, double radius, int min_neighbors,
@@ -107,21 +118,10 @@ extern "C" int hfc_pcl_radius_outliers(const float *xyz, size_t n, double radius
   if (min_neighbors < 0)
     return hfc_error_set(HFC_EINVAL, "%s: minimum neighbours %d is negative", what, min_neighbors);
   if (n == 0) return 0;
-  try {
-    quiet();
-    pcl::RadiusOutlierRemoval<pcl::PointXYZ> f;
-    f.setInputCloud(to_cloud(xyz, n));
+  return filter_keep<pcl::RadiusOutlierRemoval<pcl::PointXYZ>>(what, xyz, n, keep, [&](auto &f) {
     f.setRadiusSearch(radius);
     f.setMinNeighborsInRadius(min_neighbors);
-    pcl::Indices kept;
-    f.filter(kept);
-    indices_to_keep(kept, n, keep);
-    return 0;
-  } catch (const std::exception &e) {
-    return fail(what, e.what());
-  } catch (...) {
-    return fail(what, "unknown exception");
-  }
+  });
 }
 
 extern "C" int hfc_pcl_voxel_grid(const float *xyz, size_t n, double leaf, float **out_xyz,
