@@ -9,6 +9,7 @@
 #include "core/hfc_error.h"
 #include "core/hfc_file.h"
 #include "core/hfc_path.h"
+#include "synth/hfc_synth.h"
 
 void hfc__assert_near(double a, double b, double tol, const char *sa, const char *sb,
                       const char *file, int line) {
@@ -59,6 +60,17 @@ const char *hfc_test_path(const char *name) {
 const char *hfc_test_data_dir(void) {
   const char *d = getenv("HFC_DATA_DIR");
   return (d && *d) ? d : NULL;
+}
+
+int hfc_test_synth_opts(int preset, const char *name, char *dir, size_t cap,
+                        struct hfc_synth_opts *o) {
+  const char *data = hfc_test_data_dir();
+  if (!data) return 0;
+  snprintf(dir, cap, "%s", hfc_test_path(name));
+  HFC_ASSERT_OK(hfc_synth_opts_preset(preset, o));
+  o->out_dir = dir;
+  o->data_dir = data;
+  return 1;
 }
 
 const char *hfc_test_data_path(const char *rel) {

@@ -30,6 +30,13 @@ const char *hfc_test_tmpdir(void);
 const char *hfc_test_path(const char *name);
 /* The shared real-data folder ($HFC_DATA_DIR), or NULL: tests then call skip(). */
 const char *hfc_test_data_dir(void);
+struct hfc_synth_opts;
+/* Options for a synthetic studio rendered by a test: the preset's values (synth/hfc_synth.h)
+ * with out_dir = dir, a copy (cap bytes) of hfc_test_path(name), and data_dir =
+ * $HFC_DATA_DIR. Returns 0 and touches nothing when $HFC_DATA_DIR is not set (the caller skips),
+ * 1 otherwise; a bad preset fails the test. o->out_dir borrows dir. */
+int hfc_test_synth_opts(int preset, const char *name, char *dir, size_t cap,
+                        struct hfc_synth_opts *o);
 /* "$HFC_DATA_DIR/rel"; skips the calling test when $HFC_DATA_DIR is not set. Static buffer
  * cycling over 8 slots, like hfc_test_path. */
 const char *hfc_test_data_path(const char *rel);

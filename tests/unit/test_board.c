@@ -74,13 +74,9 @@ static int g_rendered;
 
 static const char *studio(void) {
   if (g_rendered) return g_studio;
-  const char *data = hfc_test_data_dir();
-  if (!data) return NULL;
-  snprintf(g_studio, sizeof g_studio, "%s", hfc_test_path("studio"));
   hfc_synth_opts o;
-  HFC_ASSERT_OK(hfc_synth_opts_preset(HFC_SYNTH_PRESET_TINY, &o));
-  o.out_dir = g_studio;
-  o.data_dir = data;
+  if (!hfc_test_synth_opts(HFC_SYNTH_PRESET_TINY, "studio", g_studio, sizeof g_studio, &o))
+    return NULL;
   o.width = o.height = 320;
   o.n_frames = 1;
   o.n_scan_frames = 0;

@@ -159,14 +159,9 @@ static double joint_rms(const hfc_tri_point *p, const double *gt, int *n_used, d
 
 static void test_scan_frames(void **state) {
   (void)state;
-  const char *data = hfc_test_data_dir();
-  if (!data) skip();
   char dir[4096], scan[4200], path[4400];
-  snprintf(dir, sizeof dir, "%s", hfc_test_path("studio"));
   hfc_synth_opts o;
-  HFC_ASSERT_OK(hfc_synth_opts_preset(HFC_SYNTH_PRESET_TINY, &o));
-  o.out_dir = dir;
-  o.data_dir = data;
+  if (!hfc_test_synth_opts(HFC_SYNTH_PRESET_TINY, "studio", dir, sizeof dir, &o)) skip();
   o.n_cameras = 8;
   o.width = o.height = 256;
   o.n_frames = 1;
