@@ -149,18 +149,24 @@ static void col2im(const hfc_nn_conv_plan *p, const float *col, float *dx) {
   }
 }
 
+/* The K x P column matrix of image n, group g of x: the group's channels themselves for a direct
+ * plan, else their im2col in p->col (overwritten). */
+static const float *group_columns(hfc_nn_conv_plan *p, const float *x, int n, int g) {
+  const hfc_nn_conv2d_shape *s = &p->s;
+  size_t x_img = (size_t)s->c_in * s->h_in * s->w_in;
+  const float *xg = x + n * x_img + (size_t)g * p->cin_g * s->h_in * s->w_in;
+  if (p->direct) return xg;
+  im2col(p, xg, p->col);
+  return p->col;
+}
+
 static int ref_forward(hfc_nn_conv_plan *p, const float *x, const float *w, const float *b,
                        float *y) {
   const hfc_nn_conv2d_shape *s = &p->s;
-  size_t x_img = (size_t)s->c_in * s->h_in * s->w_in, y_img = (size_t)s->c_out * p->P;
+  size_t y_img = (size_t)s->c_out * p->P;
   for (int n = 0; n < s->n; n++) {
     for (int g = 0; g < s->groups; g++) {
-      const float *xg = x + n * x_img + (size_t)g * p->cin_g * s->h_in * s->w_in;
-      const float *col = xg;
-      if (!p->direct) {
-        im2col(p, xg, p->col);
-        col = p->col;
-      }
+      const float *col = group_columns(p, x, n, g);
       blas_threads(p);
       cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, p->cout_g, p->P, p->K, 1.0f,
                   w + (size_t)g * p->cout_g * p->K, p->K, col, p->P, 0.0f,
@@ -206,15 +212,10 @@ static int ref_backward_data(hfc_nn_conv_plan *p, const float *dy, const float *
 static int ref_backward_weights(hfc_nn_conv_plan *p, const float *x, const float *dy, float *dw,
                                 float *db) {
   const hfc_nn_conv2d_shape *s = &p->s;
-  size_t x_img = (size_t)s->c_in * s->h_in * s->w_in, y_img = (size_t)s->c_out * p->P;
+  size_t y_img = (size_t)s->c_out * p->P;
   for (int n = 0; n < s->n; n++) {
     for (int g = 0; g < s->groups; g++) {
-      const float *xg = x + n * x_img + (size_t)g * p->cin_g * s->h_in * s->w_in;
-      const float *col = xg;
-      if (!p->direct) {
-        im2col(p, xg, p->col);
-        col = p->col;
-      }
+      const float *col = group_columns(p, x, n, g);
       blas_threads(p);
       cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, p->cout_g, p->K, p->P, 1.0f,
                   dy + n * y_img + (size_t)g * p->cout_g * p->P, p->P, col, p->P,
