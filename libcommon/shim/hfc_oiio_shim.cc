@@ -127,6 +127,22 @@ int corrupt(const char *label, const std::string &format, const std::string &rea
 
 }  // namespace
 
+// Fills spec from the opened image's header and hands the caller a handle that takes proxy (may
+// be null) and in. May throw std::bad_alloc, before *out is set and with both still the
+// caller's (taken by reference, moved only into the new handle).
+static void publish(std::unique_ptr<OIIO::Filesystem::IOMemReader> &&proxy,
+                    std::unique_ptr<ImageInput> &&in, const char *path, const char *label,
+                    const std::string &fmt, hfc_oiio_spec *spec, hfc_oiio_input **out) {
+  const ImageSpec &s = in->spec();
+  spec->width = s.width;
+  spec->height = s.height;
+  spec->channels = s.nchannels;
+  spec->type = from_typedesc(s.format);
+  std::snprintf(spec->format, sizeof spec->format, "%s", fmt.c_str());
+  auto *h = new InputHandle{std::move(proxy), std::move(in), path, label, fmt};
+  *out = reinterpret_cast<hfc_oiio_input *>(h);
+}
+
 extern "C" int hfc_oiio_input_open(const char *path, const char *label, hfc_oiio_input **out,
                                    hfc_oiio_spec *spec) {
   *out = nullptr;
@@ -154,13 +170,8 @@ extern "C" int hfc_oiio_input_open(const char *path, const char *label, hfc_oiio
       return hfc_error_set(HFC_ERANGE, "%s: image size %dx%d exceeds the limit of %d", label,
                            s.width, s.height, HFC_IMAGE_MAX_DIM);
     }
-    spec->width = s.width;
-    spec->height = s.height;
-    spec->channels = s.nchannels;
-    spec->type = from_typedesc(s.format);
-    std::snprintf(spec->format, sizeof spec->format, "%s", fmt.c_str());
-    auto *h = new InputHandle{nullptr, std::move(in), path, label, fmt};
-    *out = reinterpret_cast<hfc_oiio_input *>(h);
+    publish(std::unique_ptr<OIIO::Filesystem::IOMemReader>(), std::move(in), path, label, fmt,
+            spec, out);
     return HFC_OK;
   } catch (const std::bad_alloc &) {
     global_error();
@@ -203,13 +214,7 @@ extern "C" int hfc_oiio_input_open_mem(const void *data, size_t n, const char *n
       return hfc_error_set(HFC_ERANGE, "%s: %s image has an unsupported size %dx%d", label,
                            fmt.c_str(), s.width, s.height);
     }
-    spec->width = s.width;
-    spec->height = s.height;
-    spec->channels = s.nchannels;
-    spec->type = from_typedesc(s.format);
-    std::snprintf(spec->format, sizeof spec->format, "%s", fmt.c_str());
-    auto *h = new InputHandle{std::move(proxy), std::move(in), name, label, fmt};
-    *out = reinterpret_cast<hfc_oiio_input *>(h);
+    publish(std::move(proxy), std::move(in), name, label, fmt, spec, out);
     return HFC_OK;
   } catch (const std::bad_alloc &) {
     global_error();
