@@ -718,12 +718,26 @@ static void resweep(const partner *P, pix_ctx *pc, int k0, double zc, double zmi
     *z = zz, *k = kk, *s = ss;
 }
 
-/* Half-resolution sweep over the whole hull range of every pixel, every slant. */
-static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *o) {
-  size_t wn = scratch_floats(np, o);
-  int rc = 0;
+/* One pass over a level: what the per-pixel functions of depth_coarse, depth_fine and
+ * depth_propagate read. */
+typedef struct pass_ctx {
+  level *r;          /* the level written */
+  const level *c;    /* depth_fine: the half-resolution level */
+  const partner *P;  /* np partners */
+  int np;
+  const hfc_mvs_opts *o;
+  const float *prev_depth, *prev_score; /* depth_propagate: the previous pass's maps */
+  const uint8_t *prev_slant;
+} pass_ctx;
+
+typedef void (*pixel_fn)(const pass_ctx *t, int x, int y, pix_ctx *pc);
+
+/* Runs fn on every pixel of t->r, rows in parallel, each row with its own pix_ctx scratch. */
+static int for_each_pixel(const pass_ctx *t, pixel_fn fn) {
+  size_t wn = scratch_floats(t->np, t->o);
+  int h = t->r->h, w = t->r->w, rc = 0;
 #pragma omp parallel for schedule(dynamic, 2)
-  for (int y = 0; y < r->h; y++) {
+  for (int y = 0; y < h; y++) {
     pix_ctx pc;
     pc.W = malloc(wn * sizeof(float));
     if (!pc.W) {
@@ -731,22 +745,34 @@ static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *
       rc = HFC_ENOMEM;
       continue;
     }
-    for (int x = 0; x < r->w; x++) {
-      size_t i = (size_t)y * r->w + x;
-      double z;
-      float s;
-      int k;
-      if (!pixel_begin(r, P, np, x, y, o->min_texture * 0.5, o, &pc)) continue;
-      if (!sweep(P, &pc, 0, N_SLANTS - 1, r->zmin[i], r->zmax[i], o->depth_step, &z, &k, &s))
-        continue;
-      r->depth[i] = (float)z;
-      r->score[i] = s;
-      r->slant[i] = (uint8_t)k;
-    }
+    for (int x = 0; x < w; x++) fn(t, x, y, &pc);
     free(pc.W);
   }
   if (rc < 0) return hfc_error_set(HFC_ENOMEM, "out of memory");
   return 0;
+}
+
+/* Half-resolution sweep over the whole hull range of every pixel, every slant. */
+static void coarse_pixel(const pass_ctx *ctx, int x, int y, pix_ctx *pc) {
+  level *r = ctx->r;
+  const partner *P = ctx->P;
+  const hfc_mvs_opts *o = ctx->o;
+  int np = ctx->np;
+  size_t i = (size_t)y * r->w + x;
+  double z;
+  float s;
+  int k;
+  if (!pixel_begin(r, P, np, x, y, o->min_texture * 0.5, o, pc)) return;
+  if (!sweep(P, pc, 0, N_SLANTS - 1, r->zmin[i], r->zmax[i], o->depth_step, &z, &k, &s))
+    return;
+  r->depth[i] = (float)z;
+  r->score[i] = s;
+  r->slant[i] = (uint8_t)k;
+}
+
+static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *o) {
+  pass_ctx t = {r, NULL, P, np, o, NULL, NULL, NULL};
+  return for_each_pixel(&t, coarse_pixel);
 }
 
 /* Full resolution: the best of the coarse (depth, slant) of the parent and its 8 neighbours;
@@ -755,111 +781,98 @@ static int depth_coarse(level *r, const partner *P, int np, const hfc_mvs_opts *
  * slant at that depth, and a short sweep with the slant that wins. Writes depth, score, slant
  * without the min_ncc test (propagation may still improve a pixel). */
 #define FINE_RANGE 4.0
-static int depth_fine(level *r, const level *c, const partner *P, int np, const hfc_mvs_opts *o) {
+static void fine_pixel(const pass_ctx *ctx, int x, int y, pix_ctx *pc) {
+  level *r = ctx->r;
+  const level *c = ctx->c;
+  const partner *P = ctx->P;
+  const hfc_mvs_opts *o = ctx->o;
+  int np = ctx->np;
   double half = FINE_RANGE * o->depth_step;
   double cand_min = 0.5 * o->min_ncc;
-  size_t wn = scratch_floats(np, o);
-  int rc = 0;
-#pragma omp parallel for schedule(dynamic, 2)
-  for (int y = 0; y < r->h; y++) {
-    pix_ctx pc;
-    pc.W = malloc(wn * sizeof(float));
-    if (!pc.W) {
-#pragma omp atomic write
-      rc = HFC_ENOMEM;
-      continue;
+  size_t i = (size_t)y * r->w + x;
+  if (!pixel_begin(r, P, np, x, y, o->min_texture, o, pc)) return;
+  int px = x / 2, py = y / 2, kc = 0;
+  double zc = 0;
+  float sc = -3;
+  for (int dy = -1; dy <= 1; dy++)
+    for (int dx = -1; dx <= 1; dx++) {
+      int cx = px + dx, cy = py + dy;
+      if (cx < 0 || cy < 0 || cx >= c->w || cy >= c->h) continue;
+      size_t ci = (size_t)cy * c->w + cx;
+      if (c->depth[ci] <= 0 || c->score[ci] < cand_min) continue;
+      double z = c->depth[ci];
+      if (z < r->zmin[i] || z > r->zmax[i]) continue;
+      float s = ncc_at(P, pc, c->slant[ci], z);
+      if (s > sc) sc = s, zc = z, kc = c->slant[ci];
     }
-    for (int x = 0; x < r->w; x++) {
-      size_t i = (size_t)y * r->w + x;
-      if (!pixel_begin(r, P, np, x, y, o->min_texture, o, &pc)) continue;
-      int px = x / 2, py = y / 2, kc = 0;
-      double zc = 0;
-      float sc = -3;
-      for (int dy = -1; dy <= 1; dy++)
-        for (int dx = -1; dx <= 1; dx++) {
-          int cx = px + dx, cy = py + dy;
-          if (cx < 0 || cy < 0 || cx >= c->w || cy >= c->h) continue;
-          size_t ci = (size_t)cy * c->w + cx;
-          if (c->depth[ci] <= 0 || c->score[ci] < cand_min) continue;
-          double z = c->depth[ci];
-          if (z < r->zmin[i] || z > r->zmax[i]) continue;
-          float s = ncc_at(P, &pc, c->slant[ci], z);
-          if (s > sc) sc = s, zc = z, kc = c->slant[ci];
-        }
-      if (sc <= -2) continue;
-      double z0 = fmax(zc - half, r->zmin[i]), z1 = fmin(zc + half, r->zmax[i]), z;
-      float s;
-      int k;
-      if (!sweep(P, &pc, kc, kc, z0, z1, o->fine_step, &z, &k, &s)) continue;
-      int kb = k;
-      float sb = s;
-      for (int j = 0; j < N_SLANTS; j++) {
-        if (j == k) continue;
-        float t = ncc_at(P, &pc, j, z);
-        if (t > sb) sb = t, kb = j;
-      }
-      if (kb != k) resweep(P, &pc, kb, z, r->zmin[i], r->zmax[i], o, &z, &k, &s);
-      r->depth[i] = (float)z;
-      r->score[i] = s;
-      r->slant[i] = (uint8_t)k;
-    }
-    free(pc.W);
+  if (sc <= -2) return;
+  double z0 = fmax(zc - half, r->zmin[i]), z1 = fmin(zc + half, r->zmax[i]), z;
+  float s;
+  int k;
+  if (!sweep(P, pc, kc, kc, z0, z1, o->fine_step, &z, &k, &s)) return;
+  int kb = k;
+  float sb = s;
+  for (int j = 0; j < N_SLANTS; j++) {
+    if (j == k) continue;
+    float t = ncc_at(P, pc, j, z);
+    if (t > sb) sb = t, kb = j;
   }
-  if (rc < 0) return hfc_error_set(HFC_ENOMEM, "out of memory");
-  return 0;
+  if (kb != k) resweep(P, pc, kb, z, r->zmin[i], r->zmax[i], o, &z, &k, &s);
+  r->depth[i] = (float)z;
+  r->score[i] = s;
+  r->slant[i] = (uint8_t)k;
+}
+
+static int depth_fine(level *r, const level *c, const partner *P, int np, const hfc_mvs_opts *o) {
+  pass_ctx t = {r, c, P, np, o, NULL, NULL, NULL};
+  return for_each_pixel(&t, fine_pixel);
 }
 
 /* One propagation pass (PatchMatch's spatial step, Jacobi order so that the result does not
  * depend on the thread count): every pixel tries the (depth, slant) of its 8 neighbours from the
  * previous pass and a short sweep around the best; prev_* are the previous pass's maps. */
+static void propagate_pixel(const pass_ctx *ctx, int x, int y, pix_ctx *pc) {
+  level *r = ctx->r;
+  const partner *P = ctx->P;
+  const hfc_mvs_opts *o = ctx->o;
+  int np = ctx->np;
+  const float *prev_depth = ctx->prev_depth, *prev_score = ctx->prev_score;
+  const uint8_t *prev_slant = ctx->prev_slant;
+  size_t i = (size_t)y * r->w + x;
+  r->depth[i] = prev_depth[i];
+  r->score[i] = prev_score[i];
+  r->slant[i] = prev_slant[i];
+  if (r->zmax[i] <= 0) return;
+  double q[3];
+  if (!ref_window(r, x, y, o->window, o->min_texture, pc)) return;
+  if (pixel_ray(&r->cm, x + 0.5, y + 0.5, q) < 0) return;
+  int tried = 0;
+  double zb = prev_depth[i];
+  float sb = prev_score[i];
+  int kb = prev_slant[i], improved = 0;
+  for (int dy = -1; dy <= 1; dy++)
+    for (int dx = -1; dx <= 1; dx++) {
+      int xx = x + dx, yy = y + dy;
+      if ((!dx && !dy) || xx < 0 || yy < 0 || xx >= r->w || yy >= r->h) continue;
+      size_t j = (size_t)yy * r->w + xx;
+      double z = prev_depth[j];
+      if (z <= 0 || z < r->zmin[i] || z > r->zmax[i] || prev_score[j] <= sb) continue;
+      if (!tried) pix_setup(r, P, np, o->window, q, pc), tried = 1;
+      float s = ncc_at(P, pc, prev_slant[j], z);
+      if (s > sb) sb = s, zb = z, kb = prev_slant[j], improved = 1;
+    }
+  if (!improved) return;
+  resweep(P, pc, kb, zb, r->zmin[i], r->zmax[i], o, &zb, &kb, &sb);
+  r->depth[i] = (float)zb;
+  r->score[i] = sb;
+  r->slant[i] = (uint8_t)kb;
+}
+
 static int depth_propagate(level *r, const float *prev_depth, const float *prev_score,
                            const uint8_t *prev_slant, const partner *P, int np,
                            const hfc_mvs_opts *o) {
-  size_t wn = scratch_floats(np, o);
-  int rc = 0;
-#pragma omp parallel for schedule(dynamic, 2)
-  for (int y = 0; y < r->h; y++) {
-    pix_ctx pc;
-    pc.W = malloc(wn * sizeof(float));
-    if (!pc.W) {
-#pragma omp atomic write
-      rc = HFC_ENOMEM;
-      continue;
-    }
-    for (int x = 0; x < r->w; x++) {
-      size_t i = (size_t)y * r->w + x;
-      r->depth[i] = prev_depth[i];
-      r->score[i] = prev_score[i];
-      r->slant[i] = prev_slant[i];
-      if (r->zmax[i] <= 0) continue;
-      double q[3];
-      if (!ref_window(r, x, y, o->window, o->min_texture, &pc)) continue;
-      if (pixel_ray(&r->cm, x + 0.5, y + 0.5, q) < 0) continue;
-      int tried = 0;
-      double zb = prev_depth[i];
-      float sb = prev_score[i];
-      int kb = prev_slant[i], improved = 0;
-      for (int dy = -1; dy <= 1; dy++)
-        for (int dx = -1; dx <= 1; dx++) {
-          int xx = x + dx, yy = y + dy;
-          if ((!dx && !dy) || xx < 0 || yy < 0 || xx >= r->w || yy >= r->h) continue;
-          size_t j = (size_t)yy * r->w + xx;
-          double z = prev_depth[j];
-          if (z <= 0 || z < r->zmin[i] || z > r->zmax[i] || prev_score[j] <= sb) continue;
-          if (!tried) pix_setup(r, P, np, o->window, q, &pc), tried = 1;
-          float s = ncc_at(P, &pc, prev_slant[j], z);
-          if (s > sb) sb = s, zb = z, kb = prev_slant[j], improved = 1;
-        }
-      if (!improved) continue;
-      resweep(P, &pc, kb, zb, r->zmin[i], r->zmax[i], o, &zb, &kb, &sb);
-      r->depth[i] = (float)zb;
-      r->score[i] = sb;
-      r->slant[i] = (uint8_t)kb;
-    }
-    free(pc.W);
-  }
-  if (rc < 0) return hfc_error_set(HFC_ENOMEM, "out of memory");
-  return 0;
+  pass_ctx t = {r, NULL, P, np, o, prev_depth, prev_score, prev_slant};
+  return for_each_pixel(&t, propagate_pixel);
 }
 
 /* The passes of depth_propagate, then the min_ncc test. A pixel that fails it at full
