@@ -46,6 +46,55 @@ int subpix_half_window(const std::vector<cv::Point2f> &c, int cols, int rows, in
   return std::max(2, std::min(want, w));
 }
 
+// The interpolated start of a ChArUco corner can be further off than the small refinement
+// window reaches (it must stay inside the gap to the markers), and the corner then settles on
+// a marker edge, 3-6 px away on hfc-synth's 320x320 boards. Each refined corner is checked
+// against the homography of its refined neighbours (board-grid distance <= 2, LMedS, so a
+// wrong neighbour does not spoil it; local, so lens distortion does not either): one off by
+// more than a tenth of the local square is refined again from the prediction, and dropped if
+// it still disagrees.
+void check_charuco_corners(const cv::Mat &m, const cv::aruco::CharucoBoard &b, double square,
+                           int hw, const cv::TermCriteria &term, std::vector<cv::Point2f> &cc,
+                           std::vector<int> &cids) {
+  size_t n = cc.size();
+  if (n < 5) return;
+  std::vector<char> keep(n, 1);
+  std::vector<cv::Point2f> fixed = cc;
+  for (size_t i = 0; i < n; i++) {
+    const cv::Point3f &Xi = b.chessboardCorners[(size_t)cids[i]];
+    std::vector<cv::Point2f> src, dst;
+    for (size_t j = 0; j < n; j++) {
+      if (j == i) continue;
+      const cv::Point3f &Xj = b.chessboardCorners[(size_t)cids[j]];
+      if (std::fabs(Xj.x - Xi.x) <= 2.01 * square && std::fabs(Xj.y - Xi.y) <= 2.01 * square) {
+        src.emplace_back(Xj.x, Xj.y);
+        dst.push_back(cc[j]);
+      }
+    }
+    if (src.size() < 6) continue; /* too few to judge: kept as refined */
+    cv::Mat H = cv::findHomography(src, dst, cv::LMEDS);
+    if (H.empty()) continue;
+    std::vector<cv::Point2f> q{cv::Point2f(Xi.x, Xi.y), cv::Point2f(Xi.x + (float)square, Xi.y),
+                               cv::Point2f(Xi.x, Xi.y + (float)square)},
+        pq;
+    cv::perspectiveTransform(q, pq, H);
+    double side = std::min(cv::norm(pq[1] - pq[0]), cv::norm(pq[2] - pq[0]));
+    double tol = 0.1 * side;
+    if (cv::norm(pq[0] - cc[i]) <= tol) continue;
+    std::vector<cv::Point2f> again{pq[0]};
+    cv::cornerSubPix(m, again, cv::Size(hw, hw), cv::Size(-1, -1), term);
+    if (cv::norm(again[0] - pq[0]) <= tol)
+      fixed[i] = again[0];
+    else
+      keep[i] = 0;
+  }
+  size_t k = 0;
+  for (size_t i = 0; i < n; i++)
+    if (keep[i]) cc[k] = fixed[i], cids[k] = cids[i], k++;
+  cc.resize(k);
+  cids.resize(k);
+}
+
 }  // namespace
 
 extern "C" int hfc_calibcv_find_chessboard(const uint8_t *gray, int width, int height,
@@ -105,8 +154,9 @@ extern "C" int hfc_calibcv_detect_charuco(const uint8_t *gray, int width, int he
           dmin = std::min(dmin, (double)cv::norm(cc[a] - cc[c]));
       double gap = 0.5 * (1.0 - marker / square) * dmin;
       int hw = std::max(2, std::min(11, (int)std::floor(gap)));
-      cv::cornerSubPix(m, cc, cv::Size(hw, hw), cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4));
+      cv::TermCriteria term(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4);
+      cv::cornerSubPix(m, cc, cv::Size(hw, hw), cv::Size(-1, -1), term);
+      check_charuco_corners(m, *b, square, hw, term, cc, cids);
     }
     std::vector<size_t> order(cids.size());
     std::iota(order.begin(), order.end(), (size_t)0);

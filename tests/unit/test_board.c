@@ -210,9 +210,10 @@ static void test_synth_chessboard(void **state) {
 static void test_synth_charuco(void **state) {
   (void)state;
   hfc_board b = hfc_board_charuco(7, 5, 0.08, 0.06, 5);
-  /* ChArUco corners are less accurate (unfinished: see docs/parts/calib-intrinsics.md): a few
-   * corners beside markers are pulled off by up to 6 px. */
-  check_sequence("charuco", &b, 0, 8.0, 0.9);
+  /* ChArUco corners are less accurate (docs/calib.md, limits): after the neighbour check of
+   * the shim, 95.2% are within 0.5 px (91.9% without it), RMS 0.58 px, but a few beside markers
+   * are still up to 6.8 px off. */
+  check_sequence("charuco", &b, 0, 8.0, 0.93);
 }
 
 /* Intrinsics of each synthetic camera (a pinhole) from its ChArUco and chessboard views. */
