@@ -232,8 +232,13 @@ static int parse_frames(const cJSON *root, const char *label, const char *prefix
                         "%s: \"file_path\" is not a file name", fl);
     const char *name = fp->valuestring;
     size_t pl = prefix ? strlen(prefix) : 0;
+    /* "./" may come before and after the prefix, repeated ("././images/./x.png"); all of it goes,
+     * so that writing the name back behind the prefix reads back as the same name. */
+    while (strncmp(name, "./", 2) == 0) name += 2;
     if (pl && strncmp(name, prefix, pl) == 0 && name[pl]) name += pl;
-    if (strncmp(name, "./", 2) == 0) name += 2;
+    while (strncmp(name, "./", 2) == 0) name += 2;
+    HFC_RETURN_ERROR_IF(!name[0], HFC_EFORMAT, "%s: \"file_path\" \"%s\" is not a file name", fl,
+                        fp->valuestring);
     HFC_RETURN_ERROR_IF(strpbrk(name, " \t\r\n") != NULL, HFC_EFORMAT,
                         "%s: file_path \"%s\" has white space (COLMAP cannot hold it)", fl, name);
     hfc_intrinsics K = {0};

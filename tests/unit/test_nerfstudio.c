@@ -230,6 +230,33 @@ static void test_bad_files(void **state) {
   HFC_ASSERT_FAILS_WITH(hfc_nerfstudio_parse("{\"frames\": [", 12, "t.json", NULL, &m),
                         "t.json: not valid JSON");
   HFC_ASSERT_FAILS_WITH(hfc_nerfstudio_read(hfc_test_path("none.json"), NULL, &m), "none.json");
+  /* Regression (fuzz_nerfstudio): "./" before and after the prefix, repeated, is stripped, so
+   * the name survives a write behind the prefix and a read back; "./" alone is no name. */
+  const char *fmt = "{\"fl_x\": 1, \"fl_y\": 1, \"cx\": 1, \"cy\": 1, \"w\": 4, \"h\": 4, "
+                    "\"frames\": [{\"file_path\": \"%s\", \"transform_matrix\": [[1,0,0,0],"
+                    "[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}";
+  const char *paths[3] = {"././000000.2/000000.png", "./images/./000000.2/000000.png",
+                          "images/000000.2/000000.png"};
+  for (int i = 0; i < 3; i++) {
+    char doc[512];
+    snprintf(doc, sizeof doc, fmt, paths[i]);
+    HFC_ASSERT_OK(hfc_nerfstudio_parse(doc, strlen(doc), "p.json", "images/", &m));
+    assert_string_equal(m->images[0].name, "000000.2/000000.png");
+    char *txt = NULL;
+    size_t n = 0;
+    hfc_colmap_model *g = NULL;
+    HFC_ASSERT_OK(hfc_nerfstudio_format(m, "images/", &txt, &n));
+    HFC_ASSERT_OK(hfc_nerfstudio_parse(txt, n, "re.json", "images/", &g));
+    assert_string_equal(g->images[0].name, "000000.2/000000.png");
+    hfc_colmap_model_free(g);
+    hfc_colmap_model_free(m);
+    free(txt);
+    m = NULL;
+  }
+  char doc[512];
+  snprintf(doc, sizeof doc, fmt, "././");
+  HFC_ASSERT_FAILS_WITH(hfc_nerfstudio_parse(doc, strlen(doc), "p.json", "images/", &m),
+                        "p.json: frame 0: \"file_path\" \"././\" is not a file name");
 }
 
 int main(void) {
