@@ -71,7 +71,7 @@ static const hfc_tool TOOL = {
     "       [--fix-aspect] [--zero-tangential] [--reject PX] -o OUT_DIR IMAGE...",
     "All images are of one camera (one size). --cols and --rows count inner corners; a ChArUco\n"
     "board of N x M inner corners has (N+1) x (M+1) squares. A chessboard must have cols + rows\n"
-    "odd (9x6: its orientation is then unambiguous, docs/parts/calib-intrinsics.md). Images\n"
+    "odd (9x6: its orientation is then unambiguous, docs/calib.md). Images\n"
     "without a board are skipped (status no-board on stdout); at least 3 views are needed.\n"
     "Writes OUT_DIR/cameras.txt (COLMAP text, one OPENCV camera, COLMAP pixel convention; with\n"
     "k3 free the camera is FULL_OPENCV with k4 = k5 = k6 = 0, COLMAP's only model with k3),\n"

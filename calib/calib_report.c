@@ -30,7 +30,7 @@ static const hfc_tool TOOL = {
     "CALIB_DIR holds intri.yml (+ extri.yml), or a COLMAP model, or only cameras.txt.\n"
     "The 1280x960 picture shows every residual (observed - projected corner, px) as a scatter\n"
     "coloured by camera, each view's RMS as a bar, and a top view of the camera centres and\n"
-    "optical axes on the plane in which the cameras spread most (docs/parts/calib-intrinsics.md).",
+    "optical axes on the plane in which the cameras spread most (docs/calib.md).",
     "hfc-calib report calib/ -o calib/report.png",
     OPTS,
     1,

@@ -1,5 +1,5 @@
 /* hfc-cloudeval: accuracy and completeness of a point cloud against a ground-truth surface
- * (hfc_mvs_eval, recon/hfc_mvs.h); the figures of bench/mvs.sh and docs/parts/mvs.md. */
+ * (hfc_mvs_eval, recon/hfc_mvs.h); the figures of bench/mvs.sh and docs/recon.md. */
 #include <stdio.h>
 
 #include "core/hfc_cli.h"

@@ -1,5 +1,5 @@
 /* hfc-mvs: a dense, oriented, coloured point cloud of one studio frame (recon/hfc_mvs.h,
- * docs/parts/mvs.md). */
+ * docs/recon.md). */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>

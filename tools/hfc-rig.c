@@ -4,7 +4,7 @@
  * non-manifold edge is refused, extra components are dropped with a warning); take a skeleton
  * definition (built-in template, JSON file, or the glTF's own) and fit it (joints file), project
  * joints inside the surface and centre them in their cross-sections; compute bone-heat skinning
- * weights; write the character file atomically. docs/parts/rig.md has the details. */
+ * weights; write the character file atomically. docs/rig.md has the details. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -117,7 +117,7 @@ static const hfc_tool TOOL = {
     "template for the rest), or from the template itself. Joints outside the mesh are\n"
     "projected inside with a warning; joints are centred in the mesh cross-section\n"
     "perpendicular to their bone. A mesh with several components keeps the largest (warning);\n"
-    "a non-manifold mesh is refused. docs/parts/rig.md describes every step.",
+    "a non-manifold mesh is refused. docs/rig.md describes every step.",
     "hfc-rig actor.obj --skeleton body --joints actor_joints.json -o actor.glb\n"
     "  hfc-rig base.obj --scale 0.1 --skeleton cmu_mb --makehuman $HFC_DATA_DIR/makehuman -o mh.glb\n"
     "  hfc-rig CesiumMan.glb -o cesium_rigged.glb",

@@ -1,5 +1,5 @@
 /* hfc-template: a watertight, coloured person-specific template mesh from rest-pose scan
- * frames (recon/hfc_template.h; docs/parts/template.md). */
+ * frames (recon/hfc_template.h; docs/recon.md). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,5 +1,5 @@
 /* Multi-camera extrinsics from board views: PnP, pose graph, bundle adjustment (see the header
- * and docs/parts/calib-extrinsics.md). */
+ * and docs/calib.md). */
 #include "calib/hfc_extrinsics.h"
 
 #include <math.h>

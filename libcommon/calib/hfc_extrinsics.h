@@ -4,7 +4,7 @@
  * frame) the board corners detected in that camera's image of that frame (ids and pixels), and
  * the board's points in the board frame (metres, z = 0: the board is planar).
  *
- * Steps (docs/parts/calib-extrinsics.md):
+ * Steps (docs/calib.md):
  *  1. PnP per view: normalised DLT homography of the undistorted corners, decomposed into R, t,
  *     then Gauss-Newton on the reprojection error with a Huber weight (3 px).
  *  2. Pose graph: two cameras that saw the same frame give one relative pose

@@ -1,6 +1,6 @@
 /* Chamfer and Hausdorff distances between a mesh's points and a target point cloud, with
  * gradients with respect to the mesh points (the Chamfer loss L_cf, and the evaluation's
- * Chamfer / Hausdorff distances; docs/parts/chamfer.md has the formulas).
+ * Chamfer / Hausdorff distances; docs/recon.md has the formulas).
  *
  * Notation: mesh points y_i (i < M, double, the side that moves), cloud points p_j (j < N).
  *   a_i = min_j |y_i - p_j|   (mesh -> cloud; nearest cloud point j(i))

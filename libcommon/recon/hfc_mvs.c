@@ -1,4 +1,4 @@
-/* hfc-mvs engines cpu and hull (recon/hfc_mvs.h has the outline; docs/parts/mvs.md the
+/* hfc-mvs engines cpu and hull (recon/hfc_mvs.h has the outline; docs/recon.md the
  * details).
  *
  * Depth is camera z throughout: a reference pixel with undistorted normalised ray q = (x, y, 1)

@@ -1,5 +1,5 @@
 /* Multi-view reconstruction of one frame of a studio (hfc-mvs): a dense, oriented, coloured point
- * cloud from calibrated images and masks. Two engines live here (docs/parts/mvs.md has the
+ * cloud from calibrated images and masks. Two engines live here (docs/recon.md has the
  * details and the measured figures); the COLMAP engine is recon/hfc_mvs_colmap.h.
  *
  *  - cpu: a voxel visual hull gives every mask pixel of every camera a depth range (the first hull
@@ -62,7 +62,7 @@ int hfc_mvs_opts_check(const hfc_mvs_opts *o);
 int hfc_mvs_run(const hfc_studio *s, const char *masks_subdir, int64_t frame, hfc_mvs_engine engine,
                 const hfc_mvs_opts *o, hfc_mesh **out);
 
-/* Evaluation against a ground-truth surface (criterion figures of docs/parts/mvs.md).
+/* Evaluation against a ground-truth surface (criterion figures of docs/recon.md).
  *  accuracy: distance of every cloud point to the nearest triangle of gt_mesh (capped at
  *    max_dist; farther points count as max_dist), summarised by the median and the mean;
  *  completeness: the fraction of gt_points (surface samples) with a cloud point within radius.

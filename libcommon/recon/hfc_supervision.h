@@ -5,7 +5,7 @@
  *   3. voxel-grid downsampling to about target_points (the leaf size is searched);
  *   4. normals by PCA over the k nearest neighbours (PCL), oriented towards the cameras that
  *      see the point (a per-camera splatted depth buffer of the cloud decides visibility).
- * docs/parts/chamfer.md has the defaults and the measured numbers. */
+ * docs/recon.md has the defaults and the measured numbers. */
 #ifndef HFC_SUPERVISION_H
 #define HFC_SUPERVISION_H
 

@@ -1,5 +1,4 @@
-/* A person-specific template mesh from rest-pose scan frames (hfc-template; docs/parts/
- * template.md):
+/* A person-specific template mesh from rest-pose scan frames (hfc-template; docs/recon.md):
  *   oriented cloud(s) -> PCL Poisson -> weld, outward orientation, largest component
  *   -> trimmed to the visual hull of every frame and closed again -> QEM decimation to the
  *   target vertex count -> per-vertex colour from the images (z-buffer visibility, view-angle

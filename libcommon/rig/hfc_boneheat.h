@@ -1,5 +1,5 @@
 /* Automatic skinning weights by bone heat (Baran and Popovic, "Automatic rigging and animation
- * of 3D characters", SIGGRAPH 2007), written for hfc-rig. docs/parts/rig.md has the maths.
+ * of 3D characters", SIGGRAPH 2007), written for hfc-rig. docs/rig.md has the maths.
  *
  * For every joint j that owns bones, solve on the surface
  *     (-Delta + H) w_j = H p_j

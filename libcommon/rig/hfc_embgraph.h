@@ -1,6 +1,6 @@
 /* The embedded deformation graph of METHOD.md section 2, built on a template mesh.
  *
- * Algorithm (docs/parts/rig-graph.md has the details and measured numbers):
+ * Algorithm (docs/rig.md has the details and measured numbers):
  *   1. The mesh graph: one undirected edge per pair of consecutive polygon corners, weighted by
  *      its Euclidean length. Geodesic distance = shortest path over these edges (Dijkstra).
  *   2. Nodes: K vertices by geodesic farthest-point sampling. The first node is the vertex

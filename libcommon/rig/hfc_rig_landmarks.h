@@ -42,7 +42,7 @@
  * Joints are found by name: for each joint-origin landmark the first name of a built-in
  * candidate list that the skeleton has (MakeHuman default: upperarm01.R ...; cmu_mb: RightArm
  * ...; generic: r_shoulder, RShoulder, shoulder.R ...; the lists are in hfc_rig_landmarks.c and
- * docs/parts/rig-graph.md), or the caller's name. The head region is the set of vertices whose
+ * docs/rig.md), or the caller's name. The head region is the set of vertices whose
  * dominant skin joint is the head joint or below it (without skin weights: the vertices at most
  * 0.02 H below the head joint and within 0.12 H of it horizontally, H = the mesh's height).
  * Face points are estimated from the nose tip and the head width w (x extent of the head

@@ -1,5 +1,5 @@
 /* Skeleton definitions for hfc-rig: a joint hierarchy with DOFs and limits whose rest positions
- * may be left to fitting (hfc_skelfit.h). The JSON form (docs/parts/rig.md):
+ * may be left to fitting (hfc_skelfit.h). The JSON form (docs/rig.md):
  *
  *   {
  *     "format": "hifecap-skeleton", "version": 1, "name": "body", "units": "m",

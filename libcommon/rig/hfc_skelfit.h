@@ -1,5 +1,5 @@
 /* Fitting a skeleton definition (hfc_skeldef.h) to a mesh (issue 6): from 3D joint positions,
- * then refined so that every joint lies inside the surface. docs/parts/rig.md has the details.
+ * then refined so that every joint lies inside the surface. docs/rig.md has the details.
  *
  * Joints file (JSON; units of the mesh):
  *   {"format": "hifecap-joints", "joints": {"l_knee": [x, y, z], "pelvis": [x, y, z, conf], ...}}

@@ -81,7 +81,7 @@ echo "criterion 2: inliers removed $in_frac (<= 0.02), outliers removed $out_fra
 assert_near "$in_frac" 0.01 0.01 "(fraction of inliers removed, want <= 0.02)"
 assert_near "$out_frac" 0.975 0.025 "(fraction of outliers removed, want >= 0.95)"
 # gt/points normals are not a clean reference everywhere (eye and mouth interiors; patches of
-# the shins whose GT winding points inwards): docs/parts/chamfer.md
+# the shins whose GT winding points inwards): docs/recon.md
 assert_near "$normal_ok" 0.94 0.06 "(inlier normals within 90 degrees of GT, want >= 0.88)"
 assert_near "$unmatched" 0 0 "(output points not in the input)"
 

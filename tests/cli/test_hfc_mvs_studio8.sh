@@ -29,7 +29,7 @@ assert_grep '^property uchar red$' "$T/cpu.ply"
 evaluate "$T/cpu.ply" "$T/cpu.txt"
 echo "cpu: $(tr '\n' ' ' <"$T/cpu.txt")"
 le "$(value accuracy_median_mm "$T/cpu.txt")" 3.0 "cpu accuracy (mm)"
-# The criterion: 0.85 (measured 0.852 on frame 0, docs/parts/mvs.md).
+# The criterion: 0.85 (measured 0.852 on frame 0, docs/recon.md).
 ge "$(value completeness "$T/cpu.txt")" 0.85 "cpu completeness"
 ge "$(value points "$T/cpu.txt")" 50000 "cpu points"
 
