@@ -304,6 +304,18 @@ static double grad_scale(int power, double d2) {
   return d2 > 0 ? 1.0 / sqrt(d2) : 0.0;
 }
 
+/* One direction's distance (sum of d^q, times r) and its Hausdorff part (largest d). */
+static void reduce_d2(const double *d2, size_t n, int power, double r, double *dist,
+                      double *hausdorff) {
+  double sum = 0, hmax = 0;
+  for (size_t i = 0; i < n; i++) {
+    sum += power == 2 ? d2[i] : sqrt(d2[i]);
+    if (d2[i] > hmax) hmax = d2[i];
+  }
+  *dist = sum * r;
+  *hausdorff = sqrt(hmax);
+}
+
 int hfc_chamfer_eval(const hfc_chamfer_index *cloud, const double *y, size_t n_mesh,
                      const hfc_chamfer_opts *o, hfc_chamfer_result *res, double *grad) {
   memset(res, 0, sizeof *res);
@@ -327,13 +339,7 @@ int hfc_chamfer_eval(const hfc_chamfer_index *cloud, const double *y, size_t n_m
     }
     HFC_CHECK_GOTO(rc, hfc_chamfer_index_nearest(cloud, y, n_mesh, nn_a, d2_a), out);
     const double r = o->reduction == HFC_CHAMFER_MEAN ? 1.0 / (double)n_mesh : 1.0;
-    double sum = 0, hmax = 0;
-    for (size_t i = 0; i < n_mesh; i++) {
-      sum += o->power == 2 ? d2_a[i] : sqrt(d2_a[i]);
-      if (d2_a[i] > hmax) hmax = d2_a[i];
-    }
-    res->mesh_to_cloud = sum * r;
-    res->hausdorff_mc = sqrt(hmax);
+    reduce_d2(d2_a, n_mesh, o->power, r, &res->mesh_to_cloud, &res->hausdorff_mc);
     if (grad) {
       const double w = o->w_mc * r;
       const ptrdiff_t nm = (ptrdiff_t)n_mesh;
@@ -355,13 +361,7 @@ int hfc_chamfer_eval(const hfc_chamfer_index *cloud, const double *y, size_t n_m
     HFC_CHECK_GOTO(rc, hfc_chamfer_index_create(y, n_mesh, "chamfer: mesh", &mesh_ix), out);
     HFC_CHECK_GOTO(rc, hfc_chamfer_index_nearest(mesh_ix, P, n_cloud, nn_b, d2_b), out);
     const double r = o->reduction == HFC_CHAMFER_MEAN ? 1.0 / (double)n_cloud : 1.0;
-    double sum = 0, hmax = 0;
-    for (size_t j = 0; j < n_cloud; j++) {
-      sum += o->power == 2 ? d2_b[j] : sqrt(d2_b[j]);
-      if (d2_b[j] > hmax) hmax = d2_b[j];
-    }
-    res->cloud_to_mesh = sum * r;
-    res->hausdorff_cm = sqrt(hmax);
+    reduce_d2(d2_b, n_cloud, o->power, r, &res->cloud_to_mesh, &res->hausdorff_cm);
     if (grad) {
       /* Scatter in cloud order: serial, so the sums do not depend on the schedule. */
       const double w = o->w_cm * r;
