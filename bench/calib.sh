@@ -6,8 +6,7 @@
 #     functions, one thread), printing both times and their ratio. hfc-calib's time is that of
 #     the whole command (process start, detection, solve, the three output files); it runs
 #     once with --threads 1 (the fair comparison) and once with all cores.
-#  2. (to be added by the extrinsics command) the 8-camera bundle adjustment: append another
-#     `bench_time LABEL CMD...` line below.
+#  2. the 8-camera bundle adjustment of hfc-calib extrinsics (bench/calib_ba.sh, same REPS).
 #   bench/calib.sh [REPS]      default 3 repetitions; the minimum is reported
 # Environment: HFC_DATA_DIR (default ../shared/data), HFC_BUILD_DIR (built when missing), CC.
 set -euo pipefail
@@ -55,3 +54,5 @@ bench_time "hfc-calib intrinsics (all cores)" "$BIN/hfc-calib" intrinsics --patt
 all=$LAST_S
 awk -v b="$base" -v o="$one" -v a="$all" \
   'BEGIN{printf "ratio hfc-calib / OpenCV flow: %.2f (1 thread), %.2f (all cores)\n", o / b, a / b}'
+# 2. The 8-camera bundle adjustment.
+BENCH_DIR=$TMP/ba "$ROOT/bench/calib_ba.sh" "$REPS"

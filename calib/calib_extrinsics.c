@@ -89,7 +89,7 @@ static const hfc_tool TOOL = {
     "an input is bad. Prints the RMS and each camera's RMS.\n"
     "--detections reads the corners (of another detector, or an earlier run's residuals.csv,\n"
     "edited) instead of images; the image sizes then come from the intrinsics.",
-    "hfc-calib extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.07 \\\n"
+    "hfc-calib extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.10 \\\n"
     "      --intrinsics calib_intr --world-board 0 -o calib boards/chessboard",
     OPTS,
     0,

@@ -81,7 +81,7 @@ static const hfc_opt OPTS[] = {
     {"scan-frames", 0, HFC_OPT_INT, &cmd.scan_frames, "N",
      "frames of the rest-pose scan/ sequence (default 1, full 3; 0: none)", NULL, 0, 1000},
     {"board-frames", 0, HFC_OPT_INT, &cmd.board_frames, "N",
-     "frames of each calibration-board sequence (default 4 per camera: rounds of one frame per camera alternate between boards near the ring centre, seen by 2-4 cameras, and close tilted boards; 0: none)", NULL, 0, 10000},
+     "frames of each calibration-board sequence (default 12 per camera: rounds of one frame per camera alternate between boards near the ring centre, seen by 2-4 cameras, and close tilted boards; 0: none)", NULL, 0, 10000},
     {"preview", 0, HFC_OPT_STRING, &cmd.preview, "SHEET",
      "write a contact sheet of all cameras of one frame (of STUDIO, or of the studio just "
      "rendered with -o)",
@@ -158,7 +158,7 @@ static int build_opts(hfc_synth_opts *o) {
   if (cmd.board_frames >= 0)
     o->n_board_frames = cmd.board_frames;
   else
-    o->n_board_frames = 4 * o->n_cameras;
+    o->n_board_frames = 12 * o->n_cameras;
   return hfc_synth_opts_check(o);
 }
 

@@ -31,7 +31,7 @@ int hfc_synth_opts_preset(int preset, hfc_synth_opts *o) {
       o->width = o->height = 256;
       o->n_frames = 10;
       o->n_scan_frames = 1;
-      o->n_board_frames = 16;
+      o->n_board_frames = 48;
       return HFC_OK;
     case HFC_SYNTH_PRESET_FULL:
       o->n_cameras = 12;
@@ -39,7 +39,7 @@ int hfc_synth_opts_preset(int preset, hfc_synth_opts *o) {
       o->width = o->height = 512;
       o->n_frames = 60;
       o->n_scan_frames = 3;
-      o->n_board_frames = 48;
+      o->n_board_frames = 144;
       return HFC_OK;
   }
   return hfc_error_set(HFC_EINVAL, "--preset: unknown preset %d", preset);

@@ -36,7 +36,7 @@ typedef struct board_spec {
 } board_spec;
 
 static const board_spec SPECS[N_BOARD_KINDS] = {
-    {"chessboard", 10, 7, 0.07, 0.035, 0, 0},
+    {"chessboard", 10, 7, 0.10, 0.05, 0, 0},
     {"charuco", 8, 6, 0.08, 0.04, 0.75, HFC_ARUCO_DICT_5X5_100}};
 
 #define CHARUCO_PPS 96 /* texture pixels per square */
@@ -105,12 +105,14 @@ static int good_views(const hfc_synth_opts *o, const hfc_synth_camera *cams,
 
 /* One candidate pose of frame b: printed side towards camera k, turned about the vertical by up
  * to half the camera spacing (towards the bisector of two neighbours), pitched and rolled, its
- * centre 70-100% of the way from camera k to the ring's target and shifted within the view, so
- * that the neighbours of camera k see it too. A close pose (every other round of frames) is
- * 42-58% of the way, fills most of camera k's image and is tilted by up to 34 degrees: a
- * distant, nearly frontal board pins a camera's focal length only weakly, and a focal error
- * moves the camera centre along its axis (0.18% focal became 3.6 mm at 3 m with co-visible
- * frames alone). */
+ * centre 60-130% of the way from camera k to the ring's target and shifted within the view, so
+ * that the neighbours of camera k see it too. A focal error that a camera's co-visible boards
+ * cannot tell from its distance to them moves the camera along its axis (0.06% focal was about
+ * 1.5 mm at 3 m); what separates the two is depth spread among those boards, hence the range
+ * of 60-130% (70-100% gave 2.5 mm over 32 frames, 1.6 mm over 96). A close pose (every other
+ * round of frames) is 42-58% of the way, fills most of camera k's image and is tilted by 31-46
+ * degrees in a random direction (OpenCV's advice for intrinsics): it pins focal length through
+ * perspective (farther close boards, filling 55-85% of the width, gave 1.4 mm instead of 0.8). */
 static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams,
                            const board_spec *spec, const double target[3], int k, int close,
                            hfc__rng *r, board_pose *P) {
@@ -123,7 +125,7 @@ static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams
   for (int i = 0; i < 3; i++) u[i] /= dist;
   /* In small images the board comes closer: at least 18 px per square in camera k, below
    * which OpenCV's detection loses it. */
-  double d = fmin(close ? hfc__rng_range(r, 0.42, 0.58) * dist : hfc__rng_range(r, 0.70, 1.00) * dist,
+  double d = fmin(hfc__rng_range(r, close ? 0.42 : 0.60, close ? 0.58 : 1.30) * dist,
                   hfc__rng_range(r, 0.75, 1.00) * c->fx * spec->square / 18.0);
   double half_w = 0.5 * c->width / c->fx * d, half_h = 0.5 * c->height / c->fy * d;
   double sx = hfc__rng_range(r, -0.5, 0.5) * fmax(0.0, half_w - 0.6 * bw);
@@ -131,10 +133,15 @@ static void candidate_pose(const hfc_synth_opts *o, const hfc_synth_camera *cams
   double mid[3];
   for (int i = 0; i < 3; i++) mid[i] = C[i] + d * u[i] + sx * c->R[i] + sy * c->R[3 + i];
   /* Direction the printed side faces: towards camera k (horizontal), then yaw and pitch. */
-  double yaw = close ? hfc__rng_range(r, -0.6, 0.6)
-                     : hfc__rng_range(r, -1.0, 1.0) * M_PI / fmax(2.0, (double)o->n_cameras);
-  double tilt = close ? 0.5 : 0.35;
-  double pitch = hfc__rng_range(r, -tilt, tilt), roll = hfc__rng_range(r, -0.30, 0.30);
+  double yaw, pitch;
+  if (close) {
+    double th = hfc__rng_range(r, 0.55, 0.80), phi = hfc__rng_range(r, 0, 2 * M_PI);
+    yaw = th * cos(phi), pitch = th * sin(phi);
+  } else {
+    yaw = hfc__rng_range(r, -1.0, 1.0) * M_PI / fmax(2.0, (double)o->n_cameras);
+    pitch = hfc__rng_range(r, -0.35, 0.35);
+  }
+  double roll = hfc__rng_range(r, -0.30, 0.30);
   double h = sqrt(u[0] * u[0] + u[2] * u[2]);
   double az = atan2(-u[0] / h, -u[2] / h) + yaw;
   double nf[3] = {cos(pitch) * sin(az), sin(pitch), cos(pitch) * cos(az)};
@@ -201,6 +208,28 @@ static double board_albedo(const board_spec *s, const hfc_image *tex, double X, 
   return INK_BLACK + (PAPER_WHITE - INK_BLACK) * (v / 255.0);
 }
 
+/* Pixels [x0, x1) x [y0, y1) that the board (with its margin) can cover: the bounding box of
+ * its four outer corners' projections, as a plane quadrilateral wholly in front of the camera
+ * projects onto their convex hull; the whole image when a corner is not in front. Samples
+ * outside it miss the board, so the image is the same as from a full sweep, only faster. */
+static void board_bbox(const board_spec *s, const hfc_synth_camera *c, const double Rp[9],
+                       const double tp[3], int *x0, int *x1, int *y0, int *y1) {
+  double m = s->margin, bw = s->squares_x * s->square + m, bh = s->squares_y * s->square + m;
+  double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  *x0 = 0, *x1 = c->width, *y0 = 0, *y1 = c->height;
+  for (int q = 0; q < 4; q++) {
+    double X = q & 1 ? bw : -m, Y = q & 2 ? bh : -m, p[3];
+    for (int i = 0; i < 3; i++) p[i] = Rp[3 * i] * X + Rp[3 * i + 1] * Y + tp[i];
+    if (!(p[2] > 1e-6)) return;
+    double u = c->fx * p[0] / p[2] + c->cx, v = c->fy * p[1] / p[2] + c->cy;
+    lo[0] = fmin(lo[0], u), hi[0] = fmax(hi[0], u), lo[1] = fmin(lo[1], v), hi[1] = fmax(hi[1], v);
+  }
+  *x0 = (int)fmax(0.0, fmin((double)c->width, floor(lo[0]) - 1));
+  *x1 = (int)fmax(0.0, fmin((double)c->width, ceil(hi[0]) + 2));
+  *y0 = (int)fmax(0.0, fmin((double)c->height, floor(lo[1]) - 1));
+  *y1 = (int)fmax(0.0, fmin((double)c->height, ceil(hi[1]) + 2));
+}
+
 static int render_item(void *ctx, int item) {
   const board_job *J = ctx;
   const hfc_synth_opts *o = J->o;
@@ -222,10 +251,11 @@ static int render_item(void *ctx, int item) {
   double Lw[3] = {0.2, 0.95, 0.25}, nw[3] = {P->R[2], P->R[5], P->R[8]};
   double ln = sqrt(Lw[0] * Lw[0] + Lw[1] * Lw[1] + Lw[2] * Lw[2]);
   double shade = 0.72 + 0.28 * fabs(nw[0] * Lw[0] + nw[1] * Lw[1] + nw[2] * Lw[2]) / ln;
-  int S = o->ssaa;
+  int S = o->ssaa, x0, x1, y0, y1;
+  board_bbox(J->spec, c, Rp, tp, &x0, &x1, &y0, &y1);
   float *px = img->data;
-  for (int y = 0; y < c->height; y++)
-    for (int x = 0; x < c->width; x++) {
+  for (int y = y0; y < y1; y++)
+    for (int x = x0; x < x1; x++) {
       double acc = 0;
       int hits = 0;
       for (int sy = 0; sy < S; sy++)

@@ -167,7 +167,13 @@ int hfc__write_rgb(const char *path, const hfc_image *img, int jpeg_quality) {
     u8 = back;
     back = NULL;
   }
-  HFC_CHECK_GOTO(rc, hfc_image_write(path, u8, NULL), out);
+  {
+    /* zlib's level 1: sensor noise leaves little to squeeze (files grow ~10%), and level 6
+     * took most of a board sequence's rendering time. */
+    hfc_image_write_opts wo = hfc_image_write_opts_default();
+    wo.png_compression = 1;
+    HFC_CHECK_GOTO(rc, hfc_image_write(path, u8, &wo), out);
+  }
 out:
   if (tmp[0]) unlink(tmp);
   hfc_image_free(u8);

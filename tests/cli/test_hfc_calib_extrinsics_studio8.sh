@@ -93,19 +93,17 @@ PY
 
 rms_of() { sed -n 's/^RMS \([0-9.]*\) px.*/\1/p' "$1"; }
 inlier_rms_of() { sed -n 's/^RMS .* inlier RMS \([0-9.]*\) px.*/\1/p' "$1"; }
-# Criterion 2 on hfc-synth's own sequence ($S: 8 cameras 512x512, 32 chessboard frames: 16 near
-# the ring centre seen by 2-4 cameras, 16 close and tilted, one camera each), world = board
-# frame 1, errors after a rigid alignment to the GT rig (tests/cli/extr_rig_check.py).
-# Measured on the fixture (hfc-synth --preset full --cameras 8 --frames 2):
-# - intrinsics refined from a start 1% off in fx and fy: rotation 0.022 deg, centre 2.53 mm,
-#   focal 0.081%, RMS 0.08 px over 58 views. The centre misses criterion 2's 1 mm: a focal
-#   error moves a camera along its axis (0.08% of 3 m is 2.4 mm), so the measured level is
-#   asserted (3.5 mm); focal, rotation and RMS are asserted at the criterion's limits.
-# - intrinsics fixed at the studio's (the GT): rotation 0.027 deg, centre 1.24 mm (asserted
-#   2 mm; 0.26-0.78 mm on other seeds and sequence lengths: the corner noise, 0.078 px RMS
-#   against the GT projections, unbiased, is the limit).
-# - 5% of the corners moved by 3-30 px (--detections, Huber loss): rotation 0.023 deg, centre
-#   2.53 mm, focal 0.083%: the level of the clean corners.
+# Criterion 2 on hfc-synth's own sequence ($S: 8 cameras 512x512, 64 frames of a 10 x 7
+# chessboard of 10 cm squares: 32 between 60% and 130% of the way to the ring centre, seen by
+# 2-5 cameras, 32 close and tilted, one camera each), world = board frame 1, errors after a
+# rigid alignment to the GT rig (tests/cli/extr_rig_check.py). Measured on the fixture
+# (hfc-synth --preset full --cameras 8 --frames 2, seed 1):
+# - intrinsics refined from a start 1% off in fx and fy: rotation 0.0067 deg, centre 0.80 mm,
+#   focal 0.024%, RMS 0.07 px over 128 views (seeds 2 and 3: 0.79 and 0.71 mm);
+# - intrinsics fixed at the studio's (the GT): rotation 0.0058 deg, centre 0.28 mm;
+# - 5% of the corners moved by 3-30 px (--detections, Huber loss): the level of the clean ones.
+# A focal error the co-visible boards cannot tell from distance moves a camera along its axis,
+# so the centre needs boards at a spread of depths (docs/calib.md, "Accuracy").
 python3 - "$S/calib" "$T/intr8" <<'PY' || fail "making intrinsics"
 import os, sys
 src, dst = sys.argv[1], sys.argv[2]
@@ -123,7 +121,7 @@ for i in range(0, len(lines), 2):
         o.write("1 PINHOLE %s %s %.17g %.17g %.17g %.17g\n" % (c[2], c[3], p[0] * 1.01, p[1] * 0.99, p[2], p[3]))
 PY
 CHECK=$(dirname "$0")/extr_rig_check.py
-B8=(extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.07 --world-board 1)
+B8=(extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.10 --world-board 1)
 if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics -o "$T/out" "$S"; then
   cat "$LAST_STDOUT"
   for f in cameras.txt images.txt points3D.txt intri.yml extri.yml residuals.csv; do
@@ -134,12 +132,12 @@ if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics -o "$
     fail "8 images named camXX"
   rms=$(rms_of "$LAST_STDOUT")
   assert_near "$rms" 0.15 0.15 "(chessboard RMS below 0.3 px)"
-  if python3 "$CHECK" "$S" "$T/out" 1 1 0.05 3.5e-3 0.002; then pass; else fail "criterion 2 (refined)"; fi
+  if python3 "$CHECK" "$S" "$T/out" 1 1 0.05 1e-3 0.002; then pass; else fail "criterion 2 (refined)"; fi
   assert_no_temp "$T/out"
 fi
 if expect_ok "$CAL" "${B8[@]}" --intrinsics "$S/calib" -o "$T/outk" "$S"; then
   assert_near "$(rms_of "$LAST_STDOUT")" 0.15 0.15 "(RMS below 0.3 px, intrinsics fixed)"
-  if python3 "$CHECK" "$S" "$T/outk" 1 0 0.05 2e-3 0.002; then pass; else fail "criterion 2 (fixed intrinsics)"; fi
+  if python3 "$CHECK" "$S" "$T/outk" 1 0 0.05 1e-3 0.002; then pass; else fail "criterion 2 (fixed intrinsics)"; fi
 fi
 
 # Criterion 2 with 5% of the corners corrupted: the refined run's corners, every 20th-ish one
@@ -164,13 +162,13 @@ PY
   if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics \
       --detections "$T/out/residuals.csv" -o "$T/outd"; then
     assert_near "$(rms_of "$LAST_STDOUT")" "$rms" 1e-3 "(same RMS from --detections)"
-    if python3 "$CHECK" "$S" "$T/outd" 1 1 0.05 3.5e-3 0.002; then pass; else fail "criterion 2 (--detections)"; fi
+    if python3 "$CHECK" "$S" "$T/outd" 1 1 0.05 1e-3 0.002; then pass; else fail "criterion 2 (--detections)"; fi
   fi
   if expect_ok "$CAL" "${B8[@]}" --intrinsics "$T/intr8" --refine-intrinsics --loss huber \
       --detections "$T/corrupt.csv" -o "$T/outc"; then
     cat "$LAST_STDOUT"
     assert_near "$(inlier_rms_of "$LAST_STDOUT")" 0.15 0.15 "(inlier RMS below 0.3 px, 5% corrupted)"
-    if python3 "$CHECK" "$S" "$T/outc" 1 1 0.05 3.5e-3 0.002; then pass; else fail "criterion 2 (5% corrupted)"; fi
+    if python3 "$CHECK" "$S" "$T/outc" 1 1 0.05 1e-3 0.002; then pass; else fail "criterion 2 (5% corrupted)"; fi
   fi
 fi
 # --detections: bad input names the file and the problem.
@@ -213,7 +211,7 @@ open(sys.argv[1], "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(
 PY
 blank() { rm -f "$1"; cp "$T/blank.png" "$1"; }
 ARGS=(extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.10)
-ARGS8=(extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.07)
+ARGS8=(extrinsics --pattern chessboard --cols 9 --rows 6 --square 0.10)
 
 # cam07 keeps only frame 7 (which it sees), which the others no longer see.
 mkboard "$T/dis" "$B"

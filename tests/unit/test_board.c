@@ -203,7 +203,7 @@ static void check_sequence(const char *kind, const hfc_board *b, int want_whole,
 
 static void test_synth_chessboard(void **state) {
   (void)state;
-  hfc_board b = hfc_board_chessboard(9, 6, 0.07);
+  hfc_board b = hfc_board_chessboard(9, 6, 0.10);
   check_sequence("chessboard", &b, 1, 0.5, 1.0);
 }
 
@@ -221,7 +221,7 @@ static void test_synth_intrinsics(void **state) {
   (void)state;
   const char *s = studio();
   if (!s) skip();
-  hfc_board boards[2] = {hfc_board_chessboard(9, 6, 0.07), hfc_board_charuco(7, 5, 0.08, 0.06, 5)};
+  hfc_board boards[2] = {hfc_board_chessboard(9, 6, 0.10), hfc_board_charuco(7, 5, 0.08, 0.06, 5)};
   const char *kinds[2] = {"chessboard", "charuco"};
   char path[4300];
   hfc_colmap_model *m = NULL;
