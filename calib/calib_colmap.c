@@ -43,8 +43,8 @@ static void print_stats(const hfc_sfm_stats *st) {
 static struct {
   const char *images, *out, *work;
   int matcher, per_folder, single, per_image, max_image_size, max_features, overlap, init_inl,
-      reg_inl, model, seed, attempts;
-} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 4};
+      reg_inl, model, seed, attempts, match_attempts;
+} sfm = {NULL, NULL, NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 4, 2};
 
 static const char *const MODEL_NAMES[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL",
                                           "OPENCV"};
@@ -84,6 +84,11 @@ static const hfc_opt SFM_OPTS[] = {
      "mapper runs with seeds SEED, SEED+1, ... on the one database; the model with the most "
      "registered images is kept (default 4; stops early when all are registered)",
      NULL, 1, 100},
+    {"match-attempts", 0, HFC_OPT_INT, &sfm.match_attempts, "N",
+     "rounds of matching: while the best model misses images, the matches are cleared and "
+     "matched again (COLMAP's verification is clock-seeded), then the mapper attempts rerun "
+     "(default 2)",
+     NULL, 1, 20},
     {"work", 0, HFC_OPT_STRING, &sfm.work, "DIR",
      "COLMAP's database, log and raw models (default OUT/colmap-work)", NULL, 0, 0},
     {0}};
@@ -124,6 +129,7 @@ static int run_sfm(void) {
   o.threads = hfc_threads_get();
   o.seed = sfm.seed;
   o.mapper_attempts = sfm.attempts;
+  o.match_attempts = sfm.match_attempts;
   HFC_FORWARD_IF_ERROR(check_out_dir(sfm.out));
   if (sfm.work)
     snprintf(work, sizeof work, "%s", sfm.work);

@@ -336,60 +336,78 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
     a[k] = NULL;
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
   }
-  {
-    char ovl[16];
-    fmt_int(ovl, sizeof ovl, o->overlap > 0 ? o->overlap : 10);
-    const char *a[] = {o->matcher == HFC_SFM_SEQUENTIAL ? "sequential_matcher" : "exhaustive_matcher",
-                       "--database_path", db, "--SiftMatching.use_gpu", "0",
-                       "--SiftMatching.num_threads", thr, "--random_seed", seed, NULL, NULL, NULL};
-    if (o->matcher == HFC_SFM_SEQUENTIAL) a[9] = "--SequentialMatching.overlap", a[10] = ovl;
-    HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
-  }
-  /* The mapper's result hangs on RANSAC luck at the view graph's weak links (a chain of
-   * neighbouring photos), and COLMAP's worker threads seed from the clock, so one run can stop
-   * at half the images. The mapper is cheap next to matching: several seeds on the one
-   * database, keeping the largest model, make the outcome robust. */
+  /* Matching is clock-seeded inside COLMAP (below), so a weak link of the view graph can be
+   * lost in one round of matching and found in the next; while the best model misses images,
+   * the matches are cleared and matched again (opensfm_lund: one database let 1 seed in 12
+   * reach 25 of 29 images, the next database most of them). */
+  int rounds = o->match_attempts > 0 ? o->match_attempts : 1;
   int attempts = o->mapper_attempts > 0 ? o->mapper_attempts : 1;
   char best_dir[PATH_CAP] = "";
-  for (int at = 0; at < attempts; at++) {
-    char nm_dir[32], aseed[16];
-    snprintf(nm_dir, sizeof nm_dir, at == 0 ? "sparse" : "sparse-%d", at);
-    HFC_CHECK_GOTO(rc, hfc_path_join(sparse, sizeof sparse, o->work_dir, nm_dir), out);
-    for (int k = 0; k < 1000; k++) {
-      char p[PATH_CAP], nm[16];
-      snprintf(nm, sizeof nm, "%d", k);
-      HFC_CHECK_GOTO(rc, hfc_path_join(p, sizeof p, sparse, nm), out);
-      if (!is_dir(p)) break;
-      HFC_CHECK_GOTO(rc, clear_model_dir(p), out);
+  for (int mr = 0; mr < rounds && !(m && m->n_images >= n); mr++) {
+    char ovl[16], mseed[16];
+    fmt_int(ovl, sizeof ovl, o->overlap > 0 ? o->overlap : 10);
+    fmt_int(mseed, sizeof mseed, (o->seed > 0 ? o->seed : 0) + 1000 * mr);
+    if (mr > 0) {
+      const char *c[] = {"database_cleaner", "--database_path", db, "--type", "matches", NULL};
+      HFC_CHECK_GOTO(rc, hfc_colmap_exec(c, log), out);
+      hfc_debug("%s: best model %zu of %zu images; matching again (round %d)", db, m ? m->n_images : 0, n, mr + 1);
     }
-    HFC_CHECK_GOTO(rc, hfc_path_mkdirs(sparse), out);
-    fmt_int(aseed, sizeof aseed, (o->seed > 0 ? o->seed : 0) + at);
-    char ini[16], reg[16];
-    fmt_int(ini, sizeof ini, o->init_min_inliers > 0 ? o->init_min_inliers : 100);
-    fmt_int(reg, sizeof reg, o->reg_min_inliers > 0 ? o->reg_min_inliers : 30);
-    const char *a[] = {"mapper", "--database_path", db, "--image_path", o->image_dir,
-                       "--image_list_path", list, "--output_path", sparse, "--Mapper.num_threads",
-                       thr, "--Mapper.init_min_num_inliers", ini,
-                       "--Mapper.abs_pose_min_num_inliers", reg, "--random_seed", aseed, NULL};
+    /* RANSAC trials: COLMAP's 10000 find a weak pair's geometry (15% inliers: one 5-point
+     * sample in 7600 is clean) only about half the time. Good pairs stop early, so the higher
+     * cap costs little (matching took 31 s with it, 35 s without, on lund). */
+    const char *a[] = {o->matcher == HFC_SFM_SEQUENTIAL ? "sequential_matcher" : "exhaustive_matcher",
+                       "--database_path", db, "--SiftMatching.use_gpu", "0",
+                       "--SiftMatching.num_threads", thr, "--random_seed", mseed,
+                       "--SiftMatching.max_num_trials", "100000", NULL, NULL, NULL};
+    if (o->matcher == HFC_SFM_SEQUENTIAL) a[11] = "--SequentialMatching.overlap", a[12] = ovl;
     HFC_CHECK_GOTO(rc, hfc_colmap_exec(a, log), out);
-    hfc_colmap_model *cand = NULL;
-    if (read_largest(sparse, &cand) < 0) {
-      if (at + 1 < attempts || m) {
-        hfc_error_clear(); /* this seed made no model; another may */
-        continue;
+    /* The mapper's result hangs on RANSAC luck at the view graph's weak links (a chain of
+     * neighbouring photos): it is repeatable for one database and seed, but seeds differ
+     * wildly. The mapper is cheap next to matching: several seeds on the one database, keeping
+     * the largest model, make the outcome robust. */
+    for (int at = 0; at < attempts; at++) {
+      char nm_dir[32], aseed[16];
+      int idx = mr * attempts + at;
+      snprintf(nm_dir, sizeof nm_dir, idx == 0 ? "sparse" : "sparse-%d", idx);
+      HFC_CHECK_GOTO(rc, hfc_path_join(sparse, sizeof sparse, o->work_dir, nm_dir), out);
+      for (int k = 0; k < 1000; k++) {
+        char p[PATH_CAP], nm[16];
+        snprintf(nm, sizeof nm, "%d", k);
+        HFC_CHECK_GOTO(rc, hfc_path_join(p, sizeof p, sparse, nm), out);
+        if (!is_dir(p)) break;
+        HFC_CHECK_GOTO(rc, clear_model_dir(p), out);
       }
-      rc = hfc_error_code();
-      goto out;
+      HFC_CHECK_GOTO(rc, hfc_path_mkdirs(sparse), out);
+      fmt_int(aseed, sizeof aseed, (o->seed > 0 ? o->seed : 0) + at);
+      char ini[16], reg[16];
+      fmt_int(ini, sizeof ini, o->init_min_inliers > 0 ? o->init_min_inliers : 100);
+      fmt_int(reg, sizeof reg, o->reg_min_inliers > 0 ? o->reg_min_inliers : 30);
+      const char *ma[] = {"mapper", "--database_path", db, "--image_path", o->image_dir,
+                          "--image_list_path", list, "--output_path", sparse, "--Mapper.num_threads",
+                          thr, "--Mapper.init_min_num_inliers", ini,
+                          "--Mapper.abs_pose_min_num_inliers", reg, "--random_seed", aseed, NULL};
+      /* COLMAP's mapper exits 1 ("failed to create sparse model") when a seed finds no initial
+       * pair it can grow; that is one unlucky seed like an empty model, not a failed run. */
+      hfc_colmap_model *cand = NULL;
+      if (hfc_colmap_exec(ma, log) < 0 || read_largest(sparse, &cand) < 0) {
+        if (at + 1 < attempts || mr + 1 < rounds || m) {
+          hfc_debug("%s: mapper seed %s: %s", sparse, aseed, hfc_error_message());
+          hfc_error_clear(); /* this seed made no model; another may */
+          continue;
+        }
+        rc = hfc_error_code();
+        goto out;
+      }
+      hfc_debug("%s: mapper seed %s registered %zu of %zu images", sparse, aseed, cand->n_images, n);
+      if (!m || cand->n_images > m->n_images) {
+        hfc_colmap_model_free(m);
+        m = cand;
+        snprintf(best_dir, sizeof best_dir, "%s", sparse);
+      } else {
+        hfc_colmap_model_free(cand);
+      }
+      if (m->n_images >= n) break;
     }
-    hfc_debug("%s: mapper seed %s registered %zu of %zu images", sparse, aseed, cand->n_images, n);
-    if (!m || cand->n_images > m->n_images) {
-      hfc_colmap_model_free(m);
-      m = cand;
-      snprintf(best_dir, sizeof best_dir, "%s", sparse);
-    } else {
-      hfc_colmap_model_free(cand);
-    }
-    if (m->n_images >= n) break;
   }
   if (!m) HFC_FAIL_GOTO(rc, out, HFC_EFORMAT, "%s: COLMAP's mapper reconstructed nothing", sparse);
   snprintf(sparse, sizeof sparse, "%s", best_dir);

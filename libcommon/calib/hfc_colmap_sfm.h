@@ -53,6 +53,9 @@ typedef struct hfc_sfm_opts {
   int mapper_attempts;      /* mapper runs on the one database with seeds seed, seed + 1, ...;
                                the model with the most registered images is kept (the first on
                                a tie); stops early once every image is registered. 0: 1 */
+  int match_attempts;       /* rounds of matching: while the best model still misses images,
+                               the matches are cleared (database_cleaner), matched again with
+                               seed + 1000 * round and the mapper attempts rerun. 0: 1 */
 } hfc_sfm_opts;
 
 /* Summary of a model. */

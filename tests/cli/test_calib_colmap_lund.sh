@@ -15,11 +15,12 @@ if [ -z "${HFC_DATA_DIR:-}" ] || [ ! -d "$HFC_DATA_DIR/opensfm_lund/images" ]; t
 fi
 export LC_ALL=C
 C=$(tool hfc-calib)
-# 8 mapper seeds on the one database, not the default 4: a fresh-clone CI check on 2026-12-13
-# got only 15 of 29 with 4 (COLMAP's matching is clock-seeded; docs/calib.md), after 29, 29, 28.
+# 8 mapper seeds per database, not the default 4, and up to 2 rounds of matching (the default):
+# COLMAP's matching is clock-seeded, and one database let only 1 seed in 12 reach 25 of 29
+# (docs/calib.md); a fresh-clone CI check on 2026-12-13 got 15 of 29 with 4 seeds and 1 round.
 expect_ok "$C" colmap sfm --images "$HFC_DATA_DIR/opensfm_lund/images" -o "$T/sparse" \
   --matcher sequential --max-image-size 640 --max-features 2000 \
-  --init-min-inliers 50 --reg-min-inliers 15 --mapper-attempts 8 --threads 2
+  --init-min-inliers 50 --reg-min-inliers 15 --mapper-attempts 8 --match-attempts 2 --threads 2
 cat "$LAST_STDOUT"
 for f in cameras images points3D; do assert_file "$T/sparse/$f.txt"; done
 reg=$(sed -n 's/^registered \([0-9]*\) of 29 images.*/\1/p' "$LAST_STDOUT")
