@@ -342,10 +342,12 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
    * reach 25 of 29 images, the next database most of them). */
   int rounds = o->match_attempts > 0 ? o->match_attempts : 1;
   int attempts = o->mapper_attempts > 0 ? o->mapper_attempts : 1;
-  char best_dir[PATH_CAP] = "";
+  char best_dir[PATH_CAP] = "", ovl[16], ini[16], reg[16];
+  fmt_int(ovl, sizeof ovl, o->overlap > 0 ? o->overlap : 10);
+  fmt_int(ini, sizeof ini, o->init_min_inliers > 0 ? o->init_min_inliers : 100);
+  fmt_int(reg, sizeof reg, o->reg_min_inliers > 0 ? o->reg_min_inliers : 30);
   for (int mr = 0; mr < rounds && !(m && m->n_images >= n); mr++) {
-    char ovl[16], mseed[16];
-    fmt_int(ovl, sizeof ovl, o->overlap > 0 ? o->overlap : 10);
+    char mseed[16];
     fmt_int(mseed, sizeof mseed, (o->seed > 0 ? o->seed : 0) + 1000 * mr);
     if (mr > 0) {
       const char *c[] = {"database_cleaner", "--database_path", db, "--type", "matches", NULL};
@@ -379,9 +381,6 @@ int hfc_colmap_sfm(const hfc_sfm_opts *o, hfc_colmap_model **out, hfc_sfm_stats 
       }
       HFC_CHECK_GOTO(rc, hfc_path_mkdirs(sparse), out);
       fmt_int(aseed, sizeof aseed, (o->seed > 0 ? o->seed : 0) + at);
-      char ini[16], reg[16];
-      fmt_int(ini, sizeof ini, o->init_min_inliers > 0 ? o->init_min_inliers : 100);
-      fmt_int(reg, sizeof reg, o->reg_min_inliers > 0 ? o->reg_min_inliers : 30);
       const char *ma[] = {"mapper", "--database_path", db, "--image_path", o->image_dir,
                           "--image_list_path", list, "--output_path", sparse, "--Mapper.num_threads",
                           thr, "--Mapper.init_min_num_inliers", ini,
